@@ -309,12 +309,15 @@ impl CreepLaw for Polach {
     #[inline]
     fn force(&self, contact: &Contact, creepage: Creepage, speed_mps: f64) -> CreepForce {
         let (sx, sy) = (creepage.longitudinal, creepage.lateral);
-        let s = sx.hypot(sy);
+        // Plain square roots rather than `hypot`: creepages are far from overflow and
+        // `hypot`'s scaling costs more than the rest of the law.
+        let s = (sx * sx + sy * sy).sqrt();
         if s == 0.0 {
             return CreepForce::default();
         }
         // c·s = √((c11·ξx)² + (c22·ξy)²), no division needed.
-        let c_times_s = (contact.kalker.c11 * sx).hypot(contact.kalker.c22 * sy);
+        let (cx, cy) = (contact.kalker.c11 * sx, contact.kalker.c22 * sy);
+        let c_times_s = (cx * cx + cy * cy).sqrt();
         let f_over_s = self.magnitude(contact, c_times_s, s, speed_mps) / s;
         CreepForce {
             longitudinal_n: -f_over_s * sx,

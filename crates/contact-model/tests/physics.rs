@@ -405,7 +405,11 @@ fn naive_control_polach_by_definition() {
     for p in Preset::ALL {
         let pp = p.params();
         let law = p.condition().law();
-        for (sx, sy, v) in [(1e-3_f64, 0.0_f64, 30.0), (2e-3, -1e-3, 10.0), (-5e-2, 3e-2, 55.0)] {
+        for (sx, sy, v) in [
+            (1e-3_f64, 0.0_f64, 30.0),
+            (2e-3, -1e-3, 10.0),
+            (-5e-2, 3e-2, 55.0),
+        ] {
             let s: f64 = (sx * sx + sy * sy).sqrt();
             let c = ((c11 * sx / s).powi(2) + (c22 * sy / s).powi(2)).sqrt();
             let mu = pp.mu_0

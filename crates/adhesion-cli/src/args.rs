@@ -1,0 +1,191 @@
+//! Command-line arguments: what the user typed, parsed and range-checked by clap.
+//! Units are SI and named in every flag's help text.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// On-board detection of low wheel/rail adhesion: simulate, estimate, classify.
+#[derive(Debug, Parser)]
+#[command(name = "adhesion-cli", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write creep curves (tangential force against creepage) for adhesion conditions as CSV.
+    ///
+    /// Columns: condition, creepage (magnitude, -), creepage_longitudinal,
+    /// creepage_lateral, force_coefficient (|F|/Q, -), force_n (|F|, N),
+    /// force_longitudinal_n, force_lateral_n (signed force on the wheel, opposing the
+    /// creepage), speed_mps, normal_load_n.
+    #[command(allow_negative_numbers = true)]
+    CreepCurve(CreepCurveArgs),
+}
+
+/// Direction of the creepage for a creep curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Direction {
+    /// Along the track.
+    Longitudinal,
+    /// Across the track.
+    Lateral,
+    /// At an angle from the longitudinal axis, in degrees.
+    AngleDeg(f64),
+}
+
+impl Direction {
+    /// Unit vector (longitudinal, lateral) of the direction; exact for the named axes.
+    pub fn unit(self) -> (f64, f64) {
+        match self {
+            Direction::Longitudinal => (1.0, 0.0),
+            Direction::Lateral => (0.0, 1.0),
+            Direction::AngleDeg(d) => (d.to_radians().cos(), d.to_radians().sin()),
+        }
+    }
+}
+
+fn parse_direction(s: &str) -> Result<Direction, String> {
+    match s {
+        "longitudinal" | "long" | "x" => Ok(Direction::Longitudinal),
+        "lateral" | "lat" | "y" => Ok(Direction::Lateral),
+        other => match other.parse::<f64>() {
+            Ok(d) if d.is_finite() && (-360.0..=360.0).contains(&d) => Ok(Direction::AngleDeg(d)),
+            _ => Err(format!(
+                "'{other}' is not a direction: use 'longitudinal', 'lateral' or an angle in degrees from the longitudinal axis (-360 to 360)"
+            )),
+        },
+    }
+}
+
+/// A finite float within `[lo, hi]`, for clap's value parser.
+pub fn float_in(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s: &str| {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}' is not a number"))?;
+        if !v.is_finite() || v < lo || v > hi {
+            return Err(format!(
+                "{v} {unit} is outside the accepted range [{lo}, {hi}] {unit}"
+            ));
+        }
+        Ok(v)
+    }
+}
+
+/// A finite float > `lo` and ≤ `hi`.
+pub fn float_above(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s: &str| {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}' is not a number"))?;
+        if !v.is_finite() || v <= lo || v > hi {
+            return Err(format!(
+                "{v} {unit} is outside the accepted range ({lo}, {hi}] {unit}"
+            ));
+        }
+        Ok(v)
+    }
+}
+
+fn parse_semi_axes(s: &str) -> Result<(f64, f64), String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 2 {
+        return Err(format!(
+            "'{s}': give the two semi-axes as A,B in metres, e.g. 6e-3,4.5e-3"
+        ));
+    }
+    let check = float_above(0.0, 0.1, "m");
+    Ok((check(parts[0])?, check(parts[1])?))
+}
+
+/// Arguments of `creep-curve`.
+#[derive(Debug, Args)]
+pub struct CreepCurveArgs {
+    /// Adhesion conditions, comma separated: presets dry, wet, low, very-low, or names from
+    /// --conditions-file.
+    #[arg(
+        long = "condition",
+        value_delimiter = ',',
+        default_value = "dry,wet,low,very-low"
+    )]
+    pub conditions: Vec<String>,
+
+    /// TOML file of extra adhesion conditions ([conditions.<name>] tables of Polach
+    /// parameters; see fixtures/adhesion/conditions-example.toml).
+    #[arg(long)]
+    pub conditions_file: Option<PathBuf>,
+
+    /// Also write the linear Kalker law (full slope) as condition `kalker-linear`.
+    #[arg(long)]
+    pub with_kalker: bool,
+
+    /// Vehicle speed V [m/s], 0–150; sets the slip velocity w = s·V of the friction law.
+    #[arg(long, default_value = "30", value_parser = float_in(0.0, 150.0, "m/s"))]
+    pub speed: f64,
+
+    /// Normal load Q on the contact [N], (0, 1e6]. Default: a Mk3 coach wheel, about
+    /// 36 t / 8 wheels.
+    #[arg(long, default_value = "44000", value_parser = float_above(0.0, 1e6, "N"))]
+    pub normal_load: f64,
+
+    /// Contact semi-axes A,B [m] (A along the track, B lateral), each in (0, 0.1]. If
+    /// given, the Hertz inputs below are ignored.
+    #[arg(long, value_parser = parse_semi_axes)]
+    pub semi_axes: Option<(f64, f64)>,
+
+    /// Hertz: wheel rolling radius [m], (0, 2].
+    #[arg(long, default_value = "0.457", value_parser = float_above(0.0, 2.0, "m"))]
+    pub wheel_radius: f64,
+
+    /// Hertz: wheel tread transverse radius [m] (negative for a concave, worn tread);
+    /// omit for a conical tread.
+    #[arg(long, value_parser = float_in(-100.0, 100.0, "m"))]
+    pub wheel_profile_radius: Option<f64>,
+
+    /// Hertz: rail head transverse (crown) radius [m], (0, 100].
+    #[arg(long, default_value = "0.3", value_parser = float_above(0.0, 100.0, "m"))]
+    pub rail_profile_radius: f64,
+
+    /// Hertz: Young's modulus E [Pa], (0, 1e12].
+    #[arg(long, default_value = "2.1e11", value_parser = float_above(0.0, 1e12, "Pa"))]
+    pub youngs_modulus: f64,
+
+    /// Shear modulus G [Pa], (0, 1e12].
+    #[arg(long, default_value = "8.2e10", value_parser = float_above(0.0, 1e12, "Pa"))]
+    pub shear_modulus: f64,
+
+    /// Poisson's ratio ν [-], (0, 0.5).
+    #[arg(long, default_value = "0.28", value_parser = float_above(0.0, 0.4999, "-"))]
+    pub poisson: f64,
+
+    /// Largest creepage magnitude [-], (0, 1].
+    #[arg(long, default_value = "0.02", value_parser = float_above(0.0, 1.0, "-"))]
+    pub creepage_max: f64,
+
+    /// Number of creepage points per condition, from 0 to --creepage-max (2–1000000).
+    #[arg(long, default_value = "201", value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
+    pub points: u32,
+
+    /// Creepage direction: longitudinal, lateral, or an angle in degrees from the
+    /// longitudinal axis.
+    #[arg(long, default_value = "longitudinal", value_parser = parse_direction)]
+    pub direction: Direction,
+
+    /// Output CSV file, or - for standard output. Written atomically.
+    #[arg(long, short, default_value = "-")]
+    pub output: String,
+}

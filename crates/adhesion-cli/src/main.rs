@@ -1,0 +1,32 @@
+//! `adhesion-cli`: the thin binary of the low-adhesion detection toolkit.
+//!
+//! Layout (after ripgrep): [`args`] is what the user typed, validated by clap and by
+//! range checks; each command module turns it into the library objects and runs them;
+//! [`output`] writes results atomically. Library crates never print or exit; only this
+//! binary does, and it returns a non-zero exit status with a message naming the bad value
+//! or file on every error.
+
+mod args;
+mod creep_curve;
+mod output;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = args::Cli::parse();
+    let result = match cli.command {
+        args::Command::CreepCurve(a) => creep_curve::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,71 @@
+//! # adhesion-figures: the paper's figures from CSV files
+//!
+//! **What it does.** Reads a figure spec (TOML, see [`FigureSpec`]) and the CSV files it
+//! names, and draws panels of x–y traces stacked top to bottom, writing the same figure
+//! as SVG and PNG. It draws what the CLI's CSV files hold (creep curves, estimated
+//! forces, wavelet variance, eigenvalues, adhesion labels as step traces); it computes
+//! nothing physical itself.
+//!
+//! **Assumptions.** CSV files have one header row, comma separated; cells are trimmed.
+//! Numeric cells parse as `f64`; an empty cell, `NaN` or `inf` is a gap in the trace, any
+//! other non-number is an error naming file, line and column. Values are drawn in the
+//! units of the file times `x_scale`/`y_scale`; the unit belongs in the axis label
+//! (the project's columns carry unit suffixes such as `_n`, `_mps`).
+//!
+//! **Conventions.**
+//! - Relative paths in a spec resolve against the spec file's folder (or the working
+//!   directory with `relative_to = "cwd"`); `--output-dir` replaces the output's folder.
+//! - Series get colours from [`PALETTE`] in order, per panel; `group_by` makes one series
+//!   per distinct value in order of first appearance.
+//! - `style = "step"` holds each value until the next sample (step after).
+//! - Text uses the bundled DejaVu Sans through plotters' `ab_glyph` feature, so no system
+//!   font library is needed; the SVG names the generic `sans-serif` family.
+//! - Outputs are written atomically (temporary file, then rename).
+//!
+//! **Not covered.** Log axes, secondary y axes, error bars, decimation of very long
+//! series (an SVG of 10⁶ points is large but correct).
+//!
+//! ## Example
+//! ```
+//! use adhesion_figures::FigureSpec;
+//! let spec = FigureSpec::from_toml_str(r#"
+//!     output = "creep"
+//!     [[panel]]
+//!     x_label = "creepage [-]"
+//!     [[panel.series]]
+//!     file = "creep.csv"
+//!     x = "creepage"
+//!     y = "force_coefficient"
+//!     group_by = "condition"
+//! "#)?;
+//! assert_eq!(spec.width_px, 1000);
+//! // Then: load_figure_data(&spec, base_dir) and render_to_memory(&spec, &data),
+//! // or render_spec_file(path, output_dir) for all of it.
+//! # Ok::<(), adhesion_figures::FigureError>(())
+//! ```
+//!
+//! ## Layout
+//! [`spec`] (the TOML schema and its validation) → [`data`] (CSV reading, filtering,
+//! grouping, ranges) → [`render`] (drawing into memory, atomic writes). `main.rs` is the
+//! thin `figures` binary.
+//!
+//! ## References
+//! - plotters 0.3.7 documentation, <https://docs.rs/plotters/0.3.7>.
+//! - DejaVu fonts 2.37, <https://dejavu-fonts.github.io/> (Bitstream Vera licence, see
+//!   `assets/LICENSE-DejaVu.txt`).
+//! - The seed paper, `reference/seed-paper.txt`, for the figures this tool reproduces.
+
+pub mod data;
+pub mod error;
+pub mod render;
+pub mod spec;
+pub mod ticks;
+
+pub use data::{CsvTable, FigureData, PALETTE, PanelData, SeriesData, load_figure_data};
+pub use error::{FigureError, Result};
+pub use render::{OutputPaths, RenderedFigure, render_figure, render_spec_file, render_to_memory};
+pub use spec::{
+    FigureSpec, FilterValue, LegendPosition, PanelSpec, PathBase, QuickSpec, RowFilter, SeriesSpec,
+    SeriesStyle,
+};
+pub use ticks::AxisFormat;
