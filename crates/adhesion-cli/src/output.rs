@@ -49,14 +49,14 @@ impl Output {
             }),
             OutputTarget::File(path) => {
                 let temp = temp_path(path);
-                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    if !dir.is_dir() {
-                        anyhow::bail!(
-                            "cannot write {}: folder {} does not exist",
-                            path.display(),
-                            dir.display()
-                        );
-                    }
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())
+                    && !dir.is_dir()
+                {
+                    anyhow::bail!(
+                        "cannot write {}: folder {} does not exist",
+                        path.display(),
+                        dir.display()
+                    );
                 }
                 let file = File::create(&temp)
                     .with_context(|| format!("cannot write {}", path.display()))?;
@@ -84,11 +84,11 @@ impl Output {
             r => r.with_context(|| format!("cannot write {}", describe()))?,
         }
         drop(w);
-        if let (Some(temp), Some(target)) = (self.temp.take(), target) {
-            if let Err(e) = std::fs::rename(&temp, &target) {
-                let _ = std::fs::remove_file(&temp);
-                return Err(e).with_context(|| format!("cannot write {}", target.display()));
-            }
+        if let (Some(temp), Some(target)) = (self.temp.take(), target)
+            && let Err(e) = std::fs::rename(&temp, &target)
+        {
+            let _ = std::fs::remove_file(&temp);
+            return Err(e).with_context(|| format!("cannot write {}", target.display()));
         }
         Ok(())
     }

@@ -295,10 +295,10 @@ pub fn series_from_table(
     // (group value, points) in order of first appearance.
     let mut groups: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for row in 0..table.rows.len() {
-        if let (Some(f), Some(col)) = (&spec.filter, fi) {
-            if !f.equals.matches(table.rows[row].get(col).unwrap_or("")) {
-                continue;
-            }
+        if let (Some(f), Some(col)) = (&spec.filter, fi)
+            && !f.equals.matches(table.rows[row].get(col).unwrap_or(""))
+        {
+            continue;
         }
         let x = table.number(row, xi)? * spec.x_scale;
         let y = match &spec.categories {

@@ -1,0 +1,95 @@
+//! Numerical core of the adhesion estimator: the continuous algebraic Riccati equation
+//! (CARE) that gives the steady-state Kalman–Bucy gain, the matrix exponential, and the
+//! exact discretisation needed to run the filter on a sampled sensor stream.
+//!
+//! # What is modelled
+//!
+//! * [`riccati`]: stabilising solution of the control-form CARE
+//!   `AᵀX + XA − XBR⁻¹BᵀX + Q = 0` and of the filter (dual) form
+//!   `AP + PAᵀ − PCᵀR⁻¹CP + GQGᵀ = 0` with the Kalman gain `K = PCᵀR⁻¹`, by the scaled
+//!   matrix-sign-function iteration on the Hamiltonian, with diagonal state scaling for
+//!   badly scaled models and solver statistics (iterations, relative residual,
+//!   closed-loop eigenvalues).
+//! * [`mod@expm`]: `e^A` by scaling and squaring with Padé approximants (Higham 2005),
+//!   zero-order-hold discretisation `(Φ, Γ)` and Van Loan's discrete process-noise
+//!   covariance `Q_d`.
+//!
+//! # Assumptions
+//!
+//! * Linear time-invariant models; dense matrices (`nalgebra::DMatrix<f64>`), sizes up
+//!   to about 60 states (Hamiltonian 120 × 120).
+//! * `R` is symmetric positive definite; `Q` (and `GQGᵀ`) symmetric, normally positive
+//!   semidefinite. A *stabilising* solution is returned or a typed error.
+//! * Design-time routines: they allocate and are meant to run once; the per-sample filter
+//!   (added later) reuses their results.
+//!
+//! # Conventions
+//!
+//! Textbook symbols: `A` state matrix, `B` input matrix, `C` measurement matrix, `G`
+//! process-noise input matrix, `Q` state weight / process-noise intensity, `R` input
+//! weight / measurement-noise intensity, `K` gain, `X` control-form solution, `P` filter
+//! solution (steady-state error covariance), `Ts` sample interval \[s\], `Φ`, `Γ`, `Q_d`
+//! discrete matrices. Time in seconds; the matrices carry whatever SI units the model's
+//! states have. State scale factors `d_i` are *typical magnitudes* of state `i` in its
+//! own unit (`x = D x̃`).
+//!
+//! Not covered: the vehicle design model and the filter itself, discrete-time Riccati
+//! equations, cross-weighting terms (`S`/`N` in `xᵀNu`), descriptor systems.
+//!
+//! # Example
+//!
+//! Steady-state Kalman–Bucy gain of a scalar random walk seen directly, then its
+//! discretisation at 200 Hz:
+//!
+//! ```
+//! use estimator::{
+//!     CareOptions, FilterCareProblem, discrete_process_noise, discretise_zoh,
+//!     solve_filter_care,
+//! };
+//! use nalgebra::DMatrix;
+//!
+//! let a = DMatrix::from_element(1, 1, 0.0); // ẋ = w
+//! let g = DMatrix::from_element(1, 1, 1.0);
+//! let c = DMatrix::from_element(1, 1, 1.0); // y = x + v
+//! let q = DMatrix::from_element(1, 1, 4.0); // E[w wᵀ] = 4 δ
+//! let r = DMatrix::from_element(1, 1, 1.0); // E[v vᵀ] = 1 δ
+//! let sol = solve_filter_care(&FilterCareProblem { a: &a, g: &g, c: &c, q: &q, r: &r },
+//!                             &CareOptions::default())?;
+//! // P = √(q r) = 2, K = P/r = 2, closed-loop pole −2 1/s.
+//! assert!((sol.gain[(0, 0)] - 2.0).abs() < 1e-12);
+//! assert!((sol.statistics.max_real_part + 2.0).abs() < 1e-12);
+//!
+//! let zoh = discretise_zoh(&a, &g, 0.005)?;
+//! let noise = discrete_process_noise(&a, &g, &q, 0.005)?;
+//! assert!((zoh.phi[(0, 0)] - 1.0).abs() < 1e-15);
+//! assert!((noise.qd[(0, 0)] - 4.0 * 0.005).abs() < 1e-15);
+//! # Ok::<(), estimator::EstimatorError>(())
+//! ```
+//!
+//! ## References
+//!
+//! * R. Byers, "Solving the algebraic Riccati equation with the matrix sign function",
+//!   Linear Algebra Appl. 85 (1987) 267–279.
+//! * J. D. Gardiner, A. J. Laub, "A generalization of the matrix-sign-function solution for
+//!   algebraic Riccati equations", Int. J. Control 44 (1986) 823–832.
+//! * P. Benner, "Symplectic balancing of Hamiltonian matrices", SIAM J. Sci. Comput. 22
+//!   (2001) 1885–1904 (technical report 1997).
+//! * N. J. Higham, "The scaling and squaring method for the matrix exponential
+//!   revisited", SIAM J. Matrix Anal. Appl. 26 (2005) 1179–1193.
+//! * C. F. Van Loan, "Computing integrals involving the matrix exponential", IEEE Trans.
+//!   Automatic Control 23 (1978) 395–404.
+//! * A. J. Laub, "A Schur method for solving algebraic Riccati equations", IEEE Trans.
+//!   Automatic Control 24 (1979) 913–921 (the eigenvector/Schur approach used for the
+//!   optional LAPACK cross-check).
+
+pub mod error;
+pub mod expm;
+pub mod riccati;
+mod validate;
+
+pub use error::EstimatorError;
+pub use expm::{DiscreteNoise, ZohModel, discrete_process_noise, discretise_zoh, expm};
+pub use riccati::{
+    CareOptions, CareProblem, CareSolution, CareStatistics, FilterCareProblem, FilterCareSolution,
+    SignScaling, StateScaling, solve_care, solve_filter_care,
+};

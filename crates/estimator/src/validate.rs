@@ -1,0 +1,115 @@
+//! Input checks shared by the solvers (private).
+
+use nalgebra::DMatrix;
+
+use crate::error::EstimatorError;
+
+/// Checks that `m` is non-empty and has exactly `rows` x `cols`.
+pub(crate) fn shape(
+    m: &DMatrix<f64>,
+    matrix: &'static str,
+    rows: usize,
+    cols: usize,
+) -> Result<(), EstimatorError> {
+    if m.nrows() == 0 || m.ncols() == 0 {
+        return Err(EstimatorError::EmptyMatrix {
+            matrix,
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
+    }
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(EstimatorError::DimensionMismatch {
+            matrix,
+            expected_rows: rows,
+            expected_cols: cols,
+            rows: m.nrows(),
+            cols: m.ncols(),
+        });
+    }
+    Ok(())
+}
+
+/// Checks that `m` is square and non-empty; returns its size.
+pub(crate) fn square(m: &DMatrix<f64>, matrix: &'static str) -> Result<usize, EstimatorError> {
+    let n = m.nrows();
+    shape(m, matrix, n, n)?;
+    Ok(n)
+}
+
+/// Checks that every entry of `m` is finite.
+pub(crate) fn finite(m: &DMatrix<f64>, matrix: &'static str) -> Result<(), EstimatorError> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            let value = m[(i, j)];
+            if !value.is_finite() {
+                return Err(EstimatorError::NonFinite {
+                    matrix,
+                    row: i,
+                    col: j,
+                    value,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks symmetry: `|m_ij - m_ji| <= rel_tol * max|m_kl|` for all pairs.
+pub(crate) fn symmetric(
+    m: &DMatrix<f64>,
+    matrix: &'static str,
+    rel_tol: f64,
+) -> Result<(), EstimatorError> {
+    let scale = m.amax();
+    let tolerance = rel_tol * scale;
+    let mut worst = (0.0_f64, 0, 0);
+    for j in 0..m.ncols() {
+        for i in (j + 1)..m.nrows() {
+            let d = (m[(i, j)] - m[(j, i)]).abs();
+            if d > worst.0 {
+                worst = (d, i, j);
+            }
+        }
+    }
+    if worst.0 > tolerance {
+        return Err(EstimatorError::NotSymmetric {
+            matrix,
+            row: worst.1,
+            col: worst.2,
+            asymmetry: worst.0,
+            tolerance,
+        });
+    }
+    Ok(())
+}
+
+/// Checks a relative tolerance or similar option: finite and inside `(0, max)`.
+pub(crate) fn option_in_open_unit(
+    value: f64,
+    name: &'static str,
+    expected: &'static str,
+    max: f64,
+) -> Result<(), EstimatorError> {
+    if value.is_finite() && value > 0.0 && value < max {
+        Ok(())
+    } else {
+        Err(EstimatorError::InvalidOption {
+            name,
+            value,
+            expected,
+        })
+    }
+}
+
+/// Returns `(m + m^T) / 2`.
+pub(crate) fn symmetrise(m: &DMatrix<f64>) -> DMatrix<f64> {
+    (m + m.transpose()) * 0.5
+}
+
+/// Induced 1-norm (largest absolute column sum).
+pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
+    m.column_iter()
+        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}

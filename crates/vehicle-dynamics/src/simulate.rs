@@ -1,0 +1,443 @@
+//! Time integration and sampled output.
+//!
+//! ## Integrator
+//! Classical fixed-step fourth-order Runge–Kutta. The creep terms make the model stiff at
+//! low speed (wheelset creep damping rates 2·f22/(V·m_w) and 2·f11·l²/(V·I_w), ≈ 430 1/s at
+//! 30 m/s and 2600 1/s at 5 m/s); the step is chosen so that the fastest rate λ_max
+//! (see [`Vehicle::stiffness_rate`], evaluated at the run's lowest speed) satisfies
+//! λ_max·h ≤ [`STEP_RATE_PRODUCT`] = 0.8, well inside RK4's real-axis stability limit 2.79
+//! and where its error on that mode is below 0.3 %. The step divides the sample interval
+//! exactly (h = T_s / n). At 30 m/s and 200 Hz this is n = 3, h = 1.67 ms. The
+//! `integrator_converges` test compares against h/4.
+//!
+//! Within a step the adhesion condition under each wheelset is that at the step's start
+//! (patch edges are resolved to one step, ≤ 5 cm at 30 m/s).
+//!
+//! ## Output
+//! One [`Sample`] per sample instant t_k = k/f_s, k = 0 … N−1, after a run-in of
+//! `settle_s` (simulated from rest at the initial speed, not recorded). Accelerations are
+//! the model's exact accelerations at the sample instant plus noise and bias.
+
+use crate::error::VehicleError;
+use crate::irregularity::TrackProfile;
+use crate::model::{
+    N_DOF, N_STATES, N_WHEELSETS, Vehicle, WheelsetForces, WheelsetMotion, bogie_lat, bogie_yaw,
+    ws_lat, ws_yaw,
+};
+use crate::scenario::{CreepLawChoice, IrregularitySource, Scenario};
+use crate::{BODY_LAT, BODY_YAW};
+use contact_model::{CreepLaw, LinearKalker};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::SeedableRng;
+use std::ops::ControlFlow;
+
+/// Largest λ_max·h accepted when choosing the step.
+pub const STEP_RATE_PRODUCT: f64 = 0.8;
+/// Extra track length before the trailing wheelset's start and after the run [m].
+const TRACK_MARGIN_M: f64 = 20.0;
+
+/// Sensor readings of the default layout.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SensorReadings {
+    /// Wheelset lateral accelerations [m/s²].
+    pub ws_acc_lat_mps2: [f64; N_WHEELSETS],
+    /// Wheelset yaw rates [rad/s].
+    pub ws_yaw_rate_radps: [f64; N_WHEELSETS],
+    /// Bogie lateral accelerations [m/s²].
+    pub bogie_acc_lat_mps2: [f64; 2],
+    /// Bogie yaw rates [rad/s].
+    pub bogie_yaw_rate_radps: [f64; 2],
+    /// Body lateral acceleration [m/s²].
+    pub body_acc_lat_mps2: f64,
+    /// Body yaw rate [rad/s].
+    pub body_yaw_rate_radps: f64,
+}
+
+/// The truth behind one sample (for scoring; never used by the estimator).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Truth {
+    /// Combined wheel/rail lateral force per wheelset (creep + gravitational + flange) [N].
+    pub force_lat_n: [f64; N_WHEELSETS],
+    /// Wheel/rail yaw torque per wheelset [N·m].
+    pub torque_yaw_nm: [f64; N_WHEELSETS],
+    /// Lateral creep force alone per wheelset (no gravitational or flange term) [N].
+    pub creep_force_lat_n: [f64; N_WHEELSETS],
+    /// Flange force per wheelset (0 when not in flange contact) [N].
+    pub flange_force_n: [f64; N_WHEELSETS],
+    /// Index (into the scenario's condition names) of the condition under each wheelset.
+    pub adhesion: [usize; N_WHEELSETS],
+    /// Track alignment at each wheelset [m].
+    pub irregularity_m: [f64; N_WHEELSETS],
+    /// Wheelset lateral displacement [m].
+    pub lat_m: [f64; N_WHEELSETS],
+    /// Wheelset yaw [rad].
+    pub yaw_rad: [f64; N_WHEELSETS],
+    /// Wheelset lateral velocity [m/s].
+    pub lat_vel_mps: [f64; N_WHEELSETS],
+    /// Wheelset yaw rate (noise-free) [rad/s].
+    pub yaw_rate_radps: [f64; N_WHEELSETS],
+}
+
+/// One output sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sample {
+    /// Time [s].
+    pub time_s: f64,
+    /// Distance travelled by the leading wheelset [m].
+    pub distance_m: f64,
+    /// Speed [m/s].
+    pub speed_mps: f64,
+    /// Sensor readings.
+    pub sensors: SensorReadings,
+    /// Truth.
+    pub truth: Truth,
+}
+
+/// Statistics of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationSummary {
+    /// Samples written.
+    pub samples: usize,
+    /// Integration step [s].
+    pub step_s: f64,
+    /// Steps per sample.
+    pub steps_per_sample: usize,
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: u64,
+    /// Samples in flange contact, per wheelset.
+    pub flange_samples: [usize; N_WHEELSETS],
+    /// First (time_s, distance_m) of flange contact, per wheelset.
+    pub first_flange_contact: [Option<(f64, f64)>; N_WHEELSETS],
+    /// Largest |y − d| per wheelset [m].
+    pub max_lateral_relative_m: [f64; N_WHEELSETS],
+}
+
+/// A ready-to-run simulation.
+#[derive(Debug)]
+pub struct Simulation<'a> {
+    scenario: &'a Scenario,
+    vehicle: Vehicle,
+    laws: Vec<Box<dyn CreepLaw>>,
+    track: TrackProfile,
+    step_s: f64,
+    steps_per_sample: usize,
+}
+
+impl<'a> Simulation<'a> {
+    /// Prepares a run (builds the vehicle, synthesises or checks the irregularity).
+    pub fn new(scenario: &'a Scenario) -> Result<Self, VehicleError> {
+        let vehicle = Vehicle::new(scenario.vehicle.clone())?;
+        Self::with_vehicle(scenario, vehicle)
+    }
+
+    /// Prepares a run with an already-built (possibly modified) vehicle.
+    pub fn with_vehicle(scenario: &'a Scenario, vehicle: Vehicle) -> Result<Self, VehicleError> {
+        let mut laws: Vec<Box<dyn CreepLaw>> = Vec::with_capacity(scenario.adhesion.names.len());
+        for name in &scenario.adhesion.names {
+            let law = scenario.conditions.get(name)?.law();
+            laws.push(match scenario.creep_law {
+                CreepLawChoice::Polach => Box::new(law),
+                CreepLawChoice::Linear => {
+                    Box::new(LinearKalker::scaled(law.initial_slope_factor())?)
+                }
+            });
+        }
+        let (v_min, _) = scenario.speed.range();
+        let behind = vehicle.wheelset_offsets_m()[N_WHEELSETS - 1];
+        let from = -behind - scenario.settle_s * scenario.speed.speed(0.0) - TRACK_MARGIN_M;
+        let to = scenario.speed.distance(scenario.duration_s) + TRACK_MARGIN_M;
+        let track = match &scenario.irregularity {
+            IrregularitySource::Synthetic { level, seed } => {
+                TrackProfile::synthesize(*level, *seed, from, to)
+            }
+            IrregularitySource::Measured(p) => {
+                p.check_covers(from + TRACK_MARGIN_M, to - TRACK_MARGIN_M)?;
+                p.clone()
+            }
+        }
+        .scaled(scenario.irregularity_scale);
+        let ts = 1.0 / scenario.sample_rate_hz;
+        let rate = vehicle.stiffness_rate(v_min);
+        let steps_per_sample = ((ts * rate / STEP_RATE_PRODUCT).ceil() as usize).max(1);
+        Ok(Self {
+            scenario,
+            vehicle,
+            laws,
+            track,
+            step_s: ts / steps_per_sample as f64,
+            steps_per_sample,
+        })
+    }
+
+    /// The track profile used (after scaling).
+    pub fn track(&self) -> &TrackProfile {
+        &self.track
+    }
+    /// Integration step [s].
+    pub fn step_s(&self) -> f64 {
+        self.step_s
+    }
+    /// Overrides the number of integration steps per sample (for convergence checks).
+    pub fn set_steps_per_sample(&mut self, n: usize) {
+        self.steps_per_sample = n.max(1);
+        self.step_s = 1.0 / self.scenario.sample_rate_hz / self.steps_per_sample as f64;
+    }
+
+    /// Right-hand side at time `t` with the conditions `cond` under the wheelsets.
+    #[inline]
+    fn rhs(
+        &self,
+        t: f64,
+        x: &[f64; N_STATES],
+        cond: &[usize; N_WHEELSETS],
+        dx: &mut [f64; N_STATES],
+        forces: &mut [WheelsetForces; N_WHEELSETS],
+        d_out: &mut [f64; N_WHEELSETS],
+    ) {
+        let s = self.scenario.speed.distance(t);
+        let v = self.scenario.speed.speed(t);
+        let wr = self.vehicle.wheel_rail();
+        let offsets = self.vehicle.wheelset_offsets_m();
+        let mut lat = [0.0; N_WHEELSETS];
+        let mut yaw = [0.0; N_WHEELSETS];
+        for i in 0..N_WHEELSETS {
+            let d = self.track.at(s - offsets[i]);
+            let law: &dyn CreepLaw = self.laws[cond[i]].as_ref();
+            let f = wr.forces(law, WheelsetMotion::of(x, i), d, v);
+            lat[i] = f.lateral_n();
+            yaw[i] = f.creep_yaw_nm;
+            forces[i] = f;
+            d_out[i] = d;
+        }
+        self.vehicle.derivative(x, &lat, &yaw, dx);
+    }
+
+    fn conditions_at(&self, t: f64) -> [usize; N_WHEELSETS] {
+        let s = self.scenario.speed.distance(t);
+        let offsets = self.vehicle.wheelset_offsets_m();
+        std::array::from_fn(|i| self.scenario.adhesion.condition_at(s - offsets[i]))
+    }
+
+    /// One RK4 step of length h from t.
+    #[inline]
+    fn step(&self, t: f64, h: f64, x: &mut [f64; N_STATES], evals: &mut u64) {
+        let cond = self.conditions_at(t);
+        let mut f = [WheelsetForces::default(); N_WHEELSETS];
+        let mut d = [0.0; N_WHEELSETS];
+        let (mut k1, mut k2, mut k3, mut k4) = (
+            [0.0; N_STATES],
+            [0.0; N_STATES],
+            [0.0; N_STATES],
+            [0.0; N_STATES],
+        );
+        let mut tmp = [0.0; N_STATES];
+        self.rhs(t, x, &cond, &mut k1, &mut f, &mut d);
+        for k in 0..N_STATES {
+            tmp[k] = x[k] + 0.5 * h * k1[k];
+        }
+        self.rhs(t + 0.5 * h, &tmp, &cond, &mut k2, &mut f, &mut d);
+        for k in 0..N_STATES {
+            tmp[k] = x[k] + 0.5 * h * k2[k];
+        }
+        self.rhs(t + 0.5 * h, &tmp, &cond, &mut k3, &mut f, &mut d);
+        for k in 0..N_STATES {
+            tmp[k] = x[k] + h * k3[k];
+        }
+        self.rhs(t + h, &tmp, &cond, &mut k4, &mut f, &mut d);
+        for k in 0..N_STATES {
+            x[k] += h / 6.0 * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k]);
+        }
+        *evals += 4;
+    }
+
+    /// Runs the scenario, handing every sample to `sink`; the sink may stop the run early
+    /// with `ControlFlow::Break`. Allocation-free per sample.
+    pub fn run<F>(&self, mut sink: F) -> Result<SimulationSummary, VehicleError>
+    where
+        F: FnMut(&Sample) -> ControlFlow<()>,
+    {
+        let sc = self.scenario;
+        let ts = 1.0 / sc.sample_rate_hz;
+        let h = self.step_s;
+        let mut x = [0.0; N_STATES];
+        let mut evals = 0u64;
+        // Run-in from rest, before t = 0.
+        let settle_samples = (sc.settle_s * sc.sample_rate_hz).round() as usize;
+        let t0 = -(settle_samples as f64) * ts;
+        for k in 0..settle_samples {
+            for j in 0..self.steps_per_sample {
+                self.step(t0 + k as f64 * ts + j as f64 * h, h, &mut x, &mut evals);
+            }
+        }
+
+        let mut noise = SensorNoise::new(sc.seed, &sc.sensors);
+        let mut summary = SimulationSummary {
+            samples: 0,
+            step_s: h,
+            steps_per_sample: self.steps_per_sample,
+            rhs_evaluations: 0,
+            flange_samples: [0; N_WHEELSETS],
+            first_flange_contact: [None; N_WHEELSETS],
+            max_lateral_relative_m: [0.0; N_WHEELSETS],
+        };
+        let n = sc.sample_count();
+        let mut dx = [0.0; N_STATES];
+        let mut forces = [WheelsetForces::default(); N_WHEELSETS];
+        let mut d = [0.0; N_WHEELSETS];
+        for k in 0..n {
+            let t = k as f64 * ts;
+            if x.iter().any(|v| !v.is_finite()) {
+                return Err(VehicleError::Diverged { time_s: t });
+            }
+            let cond = self.conditions_at(t);
+            self.rhs(t, &x, &cond, &mut dx, &mut forces, &mut d);
+            evals += 1;
+            let distance = sc.speed.distance(t);
+            let mut sample = Sample {
+                time_s: t,
+                distance_m: distance,
+                speed_mps: sc.speed.speed(t),
+                sensors: SensorReadings {
+                    ws_acc_lat_mps2: std::array::from_fn(|i| dx[N_DOF + ws_lat(i)]),
+                    ws_yaw_rate_radps: std::array::from_fn(|i| x[N_DOF + ws_yaw(i)]),
+                    bogie_acc_lat_mps2: std::array::from_fn(|j| dx[N_DOF + bogie_lat(j)]),
+                    bogie_yaw_rate_radps: std::array::from_fn(|j| x[N_DOF + bogie_yaw(j)]),
+                    body_acc_lat_mps2: dx[N_DOF + BODY_LAT],
+                    body_yaw_rate_radps: x[N_DOF + BODY_YAW],
+                },
+                truth: Truth {
+                    force_lat_n: std::array::from_fn(|i| forces[i].lateral_n()),
+                    torque_yaw_nm: std::array::from_fn(|i| forces[i].creep_yaw_nm),
+                    creep_force_lat_n: std::array::from_fn(|i| forces[i].creep_lateral_n),
+                    flange_force_n: std::array::from_fn(|i| forces[i].flange_n),
+                    adhesion: cond,
+                    irregularity_m: d,
+                    lat_m: std::array::from_fn(|i| x[ws_lat(i)]),
+                    yaw_rad: std::array::from_fn(|i| x[ws_yaw(i)]),
+                    lat_vel_mps: std::array::from_fn(|i| x[N_DOF + ws_lat(i)]),
+                    yaw_rate_radps: std::array::from_fn(|i| x[N_DOF + ws_yaw(i)]),
+                },
+            };
+            noise.apply(&mut sample.sensors);
+            for i in 0..N_WHEELSETS {
+                let rel = (x[ws_lat(i)] - d[i]).abs();
+                if rel > summary.max_lateral_relative_m[i] {
+                    summary.max_lateral_relative_m[i] = rel;
+                }
+                if forces[i].flange_n != 0.0 {
+                    summary.flange_samples[i] += 1;
+                    if summary.first_flange_contact[i].is_none() {
+                        summary.first_flange_contact[i] = Some((t, distance));
+                    }
+                }
+            }
+            summary.samples += 1;
+            if sink(&sample).is_break() {
+                break;
+            }
+            for j in 0..self.steps_per_sample {
+                self.step(t + j as f64 * h, h, &mut x, &mut evals);
+            }
+        }
+        summary.rhs_evaluations = evals;
+        Ok(summary)
+    }
+
+    /// Runs and collects every sample (convenience for tests and small runs).
+    pub fn run_collect(&self) -> Result<(Vec<Sample>, SimulationSummary), VehicleError> {
+        let mut out = Vec::with_capacity(self.scenario.sample_count());
+        let summary = self.run(|s| {
+            out.push(*s);
+            ControlFlow::Continue(())
+        })?;
+        Ok((out, summary))
+    }
+}
+
+/// Seeded Gaussian sensor noise plus bias (Box–Muller on ChaCha8, its own stream derived
+/// from the scenario seed so that it is independent of the irregularity phases).
+#[derive(Debug)]
+struct SensorNoise {
+    rng: ChaCha8Rng,
+    spare: Option<f64>,
+    acc_sigma: f64,
+    gyro_sigma: f64,
+    acc_bias: f64,
+    gyro_bias: f64,
+}
+
+impl SensorNoise {
+    fn new(seed: u64, spec: &crate::scenario::SensorSpec) -> Self {
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5E45_0B5E_ED00_0001),
+            spare: None,
+            acc_sigma: spec.accel_noise_mps2,
+            gyro_sigma: spec.gyro_noise_radps,
+            acc_bias: spec.accel_bias_mps2,
+            gyro_bias: spec.gyro_bias_radps,
+        }
+    }
+
+    fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        let u1 = 1.0 - crate::irregularity::unit_f64(&mut self.rng); // (0, 1]
+        let u2 = crate::irregularity::unit_f64(&mut self.rng);
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (2.0 * std::f64::consts::PI * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
+    }
+
+    fn apply(&mut self, s: &mut SensorReadings) {
+        for v in s
+            .ws_acc_lat_mps2
+            .iter_mut()
+            .chain(s.bogie_acc_lat_mps2.iter_mut())
+            .chain(std::iter::once(&mut s.body_acc_lat_mps2))
+        {
+            *v += self.acc_bias + self.acc_sigma * self.normal();
+        }
+        for v in s
+            .ws_yaw_rate_radps
+            .iter_mut()
+            .chain(s.bogie_yaw_rate_radps.iter_mut())
+            .chain(std::iter::once(&mut s.body_yaw_rate_radps))
+        {
+            *v += self.gyro_bias + self.gyro_sigma * self.normal();
+        }
+    }
+}
+
+/// Names of the sensor columns, in [`Sample::sensor_values`] order.
+pub fn sensor_column_names() -> Vec<String> {
+    let mut v = Vec::new();
+    for i in 1..=4 {
+        v.push(format!("ws{i}_acc_lat_mps2"));
+    }
+    for i in 1..=4 {
+        v.push(format!("ws{i}_yaw_rate_radps"));
+    }
+    v.push("bogie1_acc_lat_mps2".into());
+    v.push("bogie2_acc_lat_mps2".into());
+    v.push("bogie1_yaw_rate_radps".into());
+    v.push("bogie2_yaw_rate_radps".into());
+    v.push("body_acc_lat_mps2".into());
+    v.push("body_yaw_rate_radps".into());
+    v
+}
+
+impl SensorReadings {
+    /// Values in [`sensor_column_names`] order.
+    pub fn values(&self) -> [f64; 14] {
+        let mut out = [0.0; 14];
+        out[..4].copy_from_slice(&self.ws_acc_lat_mps2);
+        out[4..8].copy_from_slice(&self.ws_yaw_rate_radps);
+        out[8..10].copy_from_slice(&self.bogie_acc_lat_mps2);
+        out[10..12].copy_from_slice(&self.bogie_yaw_rate_radps);
+        out[12] = self.body_acc_lat_mps2;
+        out[13] = self.body_yaw_rate_radps;
+        out
+    }
+}
