@@ -24,6 +24,17 @@ pub enum Command {
     /// creepage), speed_mps, normal_load_n.
     #[command(allow_negative_numbers = true)]
     CreepCurve(CreepCurveArgs),
+
+    /// Simulate the vehicle (truth model) and write the sensor CSV with truth columns.
+    ///
+    /// Writes FILE and a sidecar FILE.scenario.toml with the resolved scenario, seed,
+    /// vehicle and tool version, from which the run can be repeated exactly
+    /// (`--scenario FILE.scenario.toml`).
+    #[command(allow_negative_numbers = true)]
+    Simulate(crate::simulate::SimulateArgs),
+
+    /// Signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns.
+    Analyze(crate::analyze::AnalyzeArgs),
 }
 
 /// Direction of the creepage for a creep curve.

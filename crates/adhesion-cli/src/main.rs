@@ -6,9 +6,12 @@
 //! binary does, and it returns a non-zero exit status with a message naming the bad value
 //! or file on every error.
 
+mod analyze;
 mod args;
 mod creep_curve;
 mod output;
+mod simulate;
+mod table;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -17,6 +20,8 @@ fn main() -> ExitCode {
     let cli = args::Cli::parse();
     let result = match cli.command {
         args::Command::CreepCurve(a) => creep_curve::run(&a),
+        args::Command::Simulate(a) => simulate::run(&a),
+        args::Command::Analyze(a) => analyze::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -152,6 +152,26 @@ pub trait CreepLaw: Send + Sync + std::fmt::Debug {
     /// Ratio of this law's small-creepage slope to Kalker's (1 for the full linear law,
     /// (k_A + k_S)/2 for Polach). Multiplies f11 and f22 to linearise the law.
     fn initial_slope_factor(&self) -> f64;
+
+    /// Forces at the two wheels of a wheelset, whose creepages are (−ξ_x, ξ_y) on the left
+    /// and (ξ_x, ξ_y) on the right (same contact). Returns (left, right). Laws whose force
+    /// magnitude depends only on |ξ| (Polach) override this to evaluate it once.
+    #[inline]
+    fn force_pair(
+        &self,
+        contact: &Contact,
+        creepage_right: Creepage,
+        speed_mps: f64,
+    ) -> (CreepForce, CreepForce) {
+        let left = Creepage {
+            longitudinal: -creepage_right.longitudinal,
+            lateral: creepage_right.lateral,
+        };
+        (
+            self.force(contact, left, speed_mps),
+            self.force(contact, creepage_right, speed_mps),
+        )
+    }
 }
 
 /// Kalker's linear law F_x = −s·f11·ξ_x, F_y = −s·f22·ξ_y, with a slope factor s
@@ -305,23 +325,53 @@ impl Polach {
     }
 }
 
-impl CreepLaw for Polach {
+impl Polach {
+    /// F/s for creepage (ξ_x, ξ_y): the common factor of both components.
     #[inline]
-    fn force(&self, contact: &Contact, creepage: Creepage, speed_mps: f64) -> CreepForce {
-        let (sx, sy) = (creepage.longitudinal, creepage.lateral);
+    fn force_over_creepage(&self, contact: &Contact, sx: f64, sy: f64, speed_mps: f64) -> f64 {
         // Plain square roots rather than `hypot`: creepages are far from overflow and
         // `hypot`'s scaling costs more than the rest of the law.
         let s = (sx * sx + sy * sy).sqrt();
         if s == 0.0 {
-            return CreepForce::default();
+            return 0.0;
         }
         // c·s = √((c11·ξx)² + (c22·ξy)²), no division needed.
         let (cx, cy) = (contact.kalker.c11 * sx, contact.kalker.c22 * sy);
         let c_times_s = (cx * cx + cy * cy).sqrt();
-        let f_over_s = self.magnitude(contact, c_times_s, s, speed_mps) / s;
+        self.magnitude(contact, c_times_s, s, speed_mps) / s
+    }
+}
+
+impl CreepLaw for Polach {
+    #[inline]
+    fn force_pair(
+        &self,
+        contact: &Contact,
+        creepage_right: Creepage,
+        speed_mps: f64,
+    ) -> (CreepForce, CreepForce) {
+        // |(−ξ_x, ξ_y)| = |(ξ_x, ξ_y)| and c·s is even in ξ_x: one magnitude serves both.
+        let (sx, sy) = (creepage_right.longitudinal, creepage_right.lateral);
+        let k = self.force_over_creepage(contact, sx, sy, speed_mps);
+        (
+            CreepForce {
+                longitudinal_n: k * sx,
+                lateral_n: -k * sy,
+            },
+            CreepForce {
+                longitudinal_n: -k * sx,
+                lateral_n: -k * sy,
+            },
+        )
+    }
+
+    #[inline]
+    fn force(&self, contact: &Contact, creepage: Creepage, speed_mps: f64) -> CreepForce {
+        let (sx, sy) = (creepage.longitudinal, creepage.lateral);
+        let k = self.force_over_creepage(contact, sx, sy, speed_mps);
         CreepForce {
-            longitudinal_n: -f_over_s * sx,
-            lateral_n: -f_over_s * sy,
+            longitudinal_n: -k * sx,
+            lateral_n: -k * sy,
         }
     }
     fn initial_slope_factor(&self) -> f64 {

@@ -542,3 +542,22 @@ fn bundled_example_file_loads() {
     set.merge_toml(text).unwrap();
     assert!(set.names().len() > 4);
 }
+
+proptest! {
+    /// The one-magnitude `force_pair` of Polach equals two `force` calls.
+    #[test]
+    fn polach_force_pair_equals_two_calls(
+        sx in -0.2f64..0.2, sy in -0.2f64..0.2, v in 0.0f64..80.0, which in 0usize..4,
+    ) {
+        let contact = reference_contact();
+        let law = Preset::ALL[which].condition().law();
+        let right = Creepage { longitudinal: sx, lateral: sy };
+        let left = Creepage { longitudinal: -sx, lateral: sy };
+        let (l, r) = law.force_pair(&contact, right, v);
+        let (l2, r2) = (law.force(&contact, left, v), law.force(&contact, right, v));
+        // Same operations in another order: a few ulps.
+        for (a, b) in [(l.longitudinal_n, l2.longitudinal_n), (l.lateral_n, l2.lateral_n), (r.longitudinal_n, r2.longitudinal_n), (r.lateral_n, r2.lateral_n)] {
+            prop_assert!((a - b).abs() <= 1e-12 * b.abs().max(1e-9));
+        }
+    }
+}

@@ -171,15 +171,7 @@ impl WheelRail {
         let rel = y - alignment_m;
         let xi_x = self.semi_spacing_m * psi_dot / v + self.conicity * rel / self.rolling_radius_m;
         let xi_y = y_dot / v - psi;
-        let left = law.force(
-            &self.contact,
-            Creepage {
-                longitudinal: -xi_x,
-                lateral: xi_y,
-            },
-            v,
-        );
-        let right = law.force(
+        let (left, right) = law.force_pair(
             &self.contact,
             Creepage {
                 longitudinal: xi_x,

@@ -334,7 +334,16 @@ where
     let colour = RGBColor(r, g, b);
     let line_style = colour.stroke_width(sizes.line_px);
     let marker = sizes.marker_px;
-    let segments = finite_segments(&series.points);
+    // plotters does not clip lines to the plotting area: keep only the points inside the
+    // x range (an explicit `x_range` narrower than the data would otherwise draw over the
+    // axes).
+    let xr = chart.x_range();
+    let inside: Vec<(f64, f64)> = series
+        .points
+        .iter()
+        .map(|&(x, y)| if x >= xr.start && x <= xr.end { (x, y) } else { (x, f64::NAN) })
+        .collect();
+    let segments = finite_segments(&inside);
     for (k, segment) in segments.iter().enumerate() {
         let annotation = match series.style {
             SeriesStyle::Points => chart.draw_series(

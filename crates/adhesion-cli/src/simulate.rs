@@ -1,0 +1,449 @@
+//! `adhesion-cli simulate`: run the truth model and write the sensor CSV with truth columns
+//! plus a reproducibility sidecar.
+
+use crate::args::{float_above, float_in};
+use crate::output::{Output, OutputTarget};
+use crate::table::Columns;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use contact_model::AdhesionSet;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use vehicle_dynamics::scenario::{CreepLawChoice, Patch};
+use vehicle_dynamics::{
+    IrregularityLevel, Sample, Scenario, ScenarioFile, Simulation, TrackProfile, VehicleParams,
+    sensor_column_names,
+};
+
+/// Arguments of `simulate`. Flags override the values of `--scenario`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Scenario TOML (see `docs/file-formats.md`); flags below override its values. File
+    /// names inside it are relative to its folder.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Vehicle TOML; default the bundled BR Mk3 (fixtures/vehicles/mk3.toml).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Constant speed [m/s], 2–100. Default 30.
+    #[arg(long, value_parser = float_in(2.0, 100.0, "m/s"))]
+    pub speed: Option<f64>,
+    /// Speed profile instead of a constant speed: TIME_S:SPEED_MPS pairs, comma separated,
+    /// linear between points, first at time 0 (e.g. 0:20,30:40).
+    #[arg(long)]
+    pub speed_profile: Option<String>,
+    /// Recorded duration [s], (0, 3600]. Default 60.
+    #[arg(long, value_parser = float_above(0.0, 3600.0, "s"))]
+    pub duration: Option<f64>,
+    /// Adhesion condition outside patches (dry, wet, low, very-low or a --conditions-file
+    /// name). Default dry.
+    #[arg(long)]
+    pub condition: Option<String>,
+    /// TOML of extra adhesion conditions ([conditions.<name>] Polach sets).
+    #[arg(long)]
+    pub conditions_file: Option<PathBuf>,
+    /// The paper's step test: time [s] at which the leading wheelset enters NAME (--step-to)
+    /// to the end of the run; each following wheelset enters it in turn.
+    #[arg(long, value_parser = float_in(0.0, 3600.0, "s"), requires = "step_to")]
+    pub step_at: Option<f64>,
+    /// Condition after --step-at.
+    #[arg(long, requires = "step_at")]
+    pub step_to: Option<String>,
+    /// An adhesion patch START_M:END_M:NAME along the track (distance of the leading
+    /// wheelset from its position at t = 0); repeatable; later patches win.
+    #[arg(long = "patch")]
+    pub patches: Vec<String>,
+    /// Seed of every random choice (irregularity phases, sensor noise). Default 1.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Irregularity scale factor, 0–10 (0.5 / 1 / 2 = half / full / double). Default 1.
+    #[arg(long, value_parser = float_in(0.0, 10.0, "-"))]
+    pub irregularity_scale: Option<f64>,
+    /// ERRI B176 irregularity level: low or high. Default low.
+    #[arg(long, value_parser = parse_level)]
+    pub irregularity_level: Option<IrregularityLevel>,
+    /// Seed of the irregularity alone (default: --seed), e.g. to keep the track while
+    /// changing the sensor noise.
+    #[arg(long)]
+    pub irregularity_seed: Option<u64>,
+    /// Measured alignment CSV with columns distance_m, alignment_m (instead of ERRI).
+    #[arg(long)]
+    pub irregularity_file: Option<PathBuf>,
+    /// Output sample rate [Hz], 10–2000. Default 200.
+    #[arg(long, value_parser = float_in(10.0, 2000.0, "Hz"))]
+    pub sample_rate: Option<f64>,
+    /// Accelerometer noise, rms per sample [m/s²], 0–10. Default 0.02.
+    #[arg(long, value_parser = float_in(0.0, 10.0, "m/s²"))]
+    pub accel_noise: Option<f64>,
+    /// Gyro noise, rms per sample [rad/s], 0–1. Default 0.001.
+    #[arg(long, value_parser = float_in(0.0, 1.0, "rad/s"))]
+    pub gyro_noise: Option<f64>,
+    /// Constant accelerometer bias [m/s²], −10–10. Default 0.
+    #[arg(long, value_parser = float_in(-10.0, 10.0, "m/s²"))]
+    pub accel_bias: Option<f64>,
+    /// Constant gyro bias [rad/s], −1–1. Default 0.
+    #[arg(long, value_parser = float_in(-1.0, 1.0, "rad/s"))]
+    pub gyro_bias: Option<f64>,
+    /// Run-in simulated before t = 0 and not recorded [s], 0–60. Default 3.
+    #[arg(long, value_parser = float_in(0.0, 60.0, "s"))]
+    pub settle: Option<f64>,
+    /// Creep law at the contacts: polach (default) or linear (Kalker × (k_A + k_S)/2).
+    #[arg(long, value_parser = parse_law)]
+    pub creep_law: Option<CreepLawChoice>,
+    /// Output CSV file, or - for standard output. A file is written atomically, with a
+    /// sidecar FILE.scenario.toml (and FILE.vehicle.toml, FILE.conditions.toml).
+    #[arg(long, short, default_value = "-")]
+    pub output: String,
+    /// Do not print the run summary on standard error.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn parse_level(s: &str) -> Result<IrregularityLevel, String> {
+    match s {
+        "low" => Ok(IrregularityLevel::Low),
+        "high" => Ok(IrregularityLevel::High),
+        _ => Err(format!("'{s}': use low or high (ERRI B176 levels)")),
+    }
+}
+
+fn parse_law(s: &str) -> Result<CreepLawChoice, String> {
+    match s {
+        "polach" => Ok(CreepLawChoice::Polach),
+        "linear" => Ok(CreepLawChoice::Linear),
+        _ => Err(format!("'{s}': use polach or linear")),
+    }
+}
+
+fn parse_patch(s: &str) -> Result<Patch> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        bail!("--patch '{s}': expected START_M:END_M:NAME, e.g. 300:450:low");
+    }
+    let num = |p: &str, what: &str| -> Result<f64> {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| format!("--patch '{s}': {what} '{p}' is not a number of metres"))
+    };
+    Ok(Patch {
+        start_m: num(parts[0], "start")?,
+        end_m: num(parts[1], "end")?,
+        condition: parts[2].trim().to_string(),
+    })
+}
+
+fn parse_profile(s: &str) -> Result<Vec<[f64; 2]>> {
+    s.split(',')
+        .map(|pair| {
+            let (t, v) = pair
+                .split_once(':')
+                .with_context(|| format!("--speed-profile '{pair}': expected TIME_S:SPEED_MPS"))?;
+            let p = |x: &str| {
+                x.trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("--speed-profile '{pair}': '{x}' is not a number"))
+            };
+            Ok([p(t)?, p(v)?])
+        })
+        .collect()
+}
+
+/// A scenario with everything it refers to loaded.
+pub struct Resolved {
+    /// The merged scenario file (what the sidecar records).
+    pub file: ScenarioFile,
+    /// The validated scenario.
+    pub scenario: Scenario,
+    /// Vehicle TOML text actually used.
+    pub vehicle_toml: String,
+    /// Extra conditions TOML text, if any.
+    pub conditions_toml: Option<String>,
+}
+
+/// Merges `--scenario` and the flags and loads every file they name.
+pub fn resolve(args: &SimulateArgs) -> Result<Resolved> {
+    let (mut file, base) = match &args.scenario {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scenario file {}", p.display()))?;
+            let f = ScenarioFile::from_toml_str(&text)
+                .with_context(|| format!("in scenario file {}", p.display()))?;
+            (f, p.parent().map(Path::to_path_buf).unwrap_or_default())
+        }
+        None => (ScenarioFile::default(), PathBuf::new()),
+    };
+    let rel = |s: &str| -> PathBuf {
+        let p = PathBuf::from(s);
+        if p.is_absolute() { p } else { base.join(p) }
+    };
+    if let Some(v) = &args.vehicle {
+        file.vehicle_file = Some(v.display().to_string());
+    } else if let Some(v) = &file.vehicle_file {
+        file.vehicle_file = Some(rel(v).display().to_string());
+    }
+    if let Some(v) = args.speed {
+        file.speed.constant_mps = Some(v);
+        file.speed.profile = None;
+    }
+    if let Some(p) = &args.speed_profile {
+        file.speed.profile = Some(parse_profile(p)?);
+        file.speed.constant_mps = None;
+    }
+    if let Some(d) = args.duration {
+        file.duration_s = d;
+    }
+    if let Some(c) = &args.condition {
+        file.adhesion.default = c.clone();
+    }
+    if let Some(c) = &args.conditions_file {
+        file.adhesion.conditions_file = Some(c.display().to_string());
+    } else if let Some(c) = &file.adhesion.conditions_file {
+        file.adhesion.conditions_file = Some(rel(c).display().to_string());
+    }
+    if let (Some(t), Some(to)) = (args.step_at, &args.step_to) {
+        file.adhesion.step_at_s = Some(t);
+        file.adhesion.step_to = Some(to.clone());
+    }
+    for p in &args.patches {
+        file.adhesion.patches.push(parse_patch(p)?);
+    }
+    if let Some(s) = args.seed {
+        file.seed = s;
+    }
+    if let Some(s) = args.irregularity_scale {
+        file.irregularity.scale = s;
+    }
+    if let Some(l) = args.irregularity_level {
+        file.irregularity.level = l;
+    }
+    if let Some(s) = args.irregularity_seed {
+        file.irregularity.seed = Some(s);
+    }
+    if let Some(f) = &args.irregularity_file {
+        file.irregularity.file = Some(f.display().to_string());
+    } else if let Some(f) = &file.irregularity.file {
+        file.irregularity.file = Some(rel(f).display().to_string());
+    }
+    if let Some(r) = args.sample_rate {
+        file.sample_rate_hz = r;
+    }
+    if let Some(v) = args.accel_noise {
+        file.sensors.accel_noise_mps2 = v;
+    }
+    if let Some(v) = args.gyro_noise {
+        file.sensors.gyro_noise_radps = v;
+    }
+    if let Some(v) = args.accel_bias {
+        file.sensors.accel_bias_mps2 = v;
+    }
+    if let Some(v) = args.gyro_bias {
+        file.sensors.gyro_bias_radps = v;
+    }
+    if let Some(v) = args.settle {
+        file.settle_s = v;
+    }
+    if let Some(l) = args.creep_law {
+        file.creep_law = l;
+    }
+    resolve_file(file)
+}
+
+/// Loads the files a (path-resolved) scenario file names and validates it.
+pub fn resolve_file(file: ScenarioFile) -> Result<Resolved> {
+    let vehicle_toml = match &file.vehicle_file {
+        Some(p) => {
+            std::fs::read_to_string(p).with_context(|| format!("cannot read vehicle file {p}"))?
+        }
+        None => vehicle_dynamics::params::MK3_TOML.to_string(),
+    };
+    let vehicle = VehicleParams::from_toml_str(&vehicle_toml).with_context(|| {
+        format!(
+            "in vehicle file {}",
+            file.vehicle_file.as_deref().unwrap_or("(bundled mk3.toml)")
+        )
+    })?;
+    let mut conditions = AdhesionSet::presets();
+    let conditions_toml = match &file.adhesion.conditions_file {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read conditions file {p}"))?;
+            conditions
+                .merge_toml(&t)
+                .with_context(|| format!("in conditions file {p}"))?;
+            Some(t)
+        }
+        None => None,
+    };
+    let measured = match &file.irregularity.file {
+        Some(p) => {
+            let cols = Columns::read(p, &["distance_m", "alignment_m"])?;
+            Some(
+                TrackProfile::from_samples(cols.get("distance_m"), cols.get("alignment_m"))
+                    .with_context(|| format!("in irregularity file {p}"))?,
+            )
+        }
+        None => None,
+    };
+    let scenario = Scenario::from_file(&file, vehicle, conditions, measured).context("scenario")?;
+    Ok(Resolved {
+        file,
+        scenario,
+        vehicle_toml,
+        conditions_toml,
+    })
+}
+
+/// The header of the simulate CSV.
+pub fn header() -> Vec<String> {
+    let mut h = vec![
+        "time_s".to_string(),
+        "distance_m".into(),
+        "speed_mps".into(),
+    ];
+    h.extend(sensor_column_names());
+    for i in 1..=4 {
+        h.push(format!("ws{i}_force_lat_true_n"));
+    }
+    for i in 1..=4 {
+        h.push(format!("ws{i}_torque_yaw_true_nm"));
+    }
+    for (name, unit) in [
+        ("creep_force_lat_true", "n"),
+        ("flange_force_true", "n"),
+        ("irregularity", "m"),
+        ("lat_true", "m"),
+        ("yaw_true", "rad"),
+        ("lat_vel_true", "mps"),
+        ("yaw_rate_true", "radps"),
+    ] {
+        for i in 1..=4 {
+            h.push(format!("ws{i}_{name}_{unit}"));
+        }
+    }
+    for i in 1..=4 {
+        h.push(format!("ws{i}_adhesion_true"));
+    }
+    h
+}
+
+/// Writes one sample as a CSV line into `line` (cleared first).
+pub fn format_row(s: &Sample, names: &[String], line: &mut String) {
+    line.clear();
+    let t = &s.truth;
+    let mut push = |v: f64| {
+        // `+ 0.0` writes negative zero as 0.
+        let _ = write!(line, "{},", v + 0.0);
+    };
+    push(s.time_s);
+    push(s.distance_m);
+    push(s.speed_mps);
+    for v in s.sensors.values() {
+        push(v);
+    }
+    for arr in [
+        &t.force_lat_n,
+        &t.torque_yaw_nm,
+        &t.creep_force_lat_n,
+        &t.flange_force_n,
+        &t.irregularity_m,
+        &t.lat_m,
+        &t.yaw_rad,
+        &t.lat_vel_mps,
+        &t.yaw_rate_radps,
+    ] {
+        for v in arr {
+            push(*v);
+        }
+    }
+    for (k, idx) in t.adhesion.iter().enumerate() {
+        line.push_str(&names[*idx]);
+        line.push(if k == 3 { '\n' } else { ',' });
+    }
+}
+
+/// Runs the command.
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    let resolved = resolve(args)?;
+    let sc = &resolved.scenario;
+    let sim = Simulation::new(sc).context("simulation")?;
+    let target = OutputTarget::parse(&args.output);
+    let mut out = Output::open(&target)?;
+    let mut line = String::with_capacity(2048);
+    out.write_all(header().join(",").as_bytes())?;
+    out.write_all(b"\n")?;
+    let mut io_err: Option<std::io::Error> = None;
+    let names = &sc.adhesion.names;
+    let started = std::time::Instant::now();
+    let summary = sim.run(|s| {
+        format_row(s, names, &mut line);
+        match out.write_all(line.as_bytes()) {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(e) => {
+                io_err = Some(e);
+                ControlFlow::Break(())
+            }
+        }
+    })?;
+    if let Some(e) = io_err {
+        return Err(e).context(format!("cannot write {}", args.output));
+    }
+    let elapsed = started.elapsed().as_secs_f64();
+    if let OutputTarget::File(path) = &target {
+        write_sidecars(path, &resolved)?;
+    }
+    out.commit()?;
+    if !args.quiet {
+        eprintln!(
+            "simulated {} s ({} samples) in {:.2} s ({:.0}x real time incl. writing); RK4 step {:.3} ms",
+            sc.duration_s,
+            summary.samples,
+            elapsed,
+            sc.duration_s / elapsed.max(1e-9),
+            summary.step_s * 1e3
+        );
+        for (i, first) in summary.first_flange_contact.iter().enumerate() {
+            if let Some((t, x)) = first {
+                eprintln!(
+                    "flange contact: wheelset {} in {} samples, first at t = {t:.3} s, distance {x:.1} m",
+                    i + 1,
+                    summary.flange_samples[i]
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes FILE.scenario.toml (and copies of the vehicle and conditions files) so that
+/// `simulate --scenario FILE.scenario.toml` repeats the run exactly.
+fn write_sidecars(path: &Path, r: &Resolved) -> Result<()> {
+    let stem = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut file = r.file.clone();
+    let vehicle_name = format!("{stem}.vehicle.toml");
+    file.vehicle_file = Some(vehicle_name.clone());
+    write_text(&path.with_file_name(&vehicle_name), &r.vehicle_toml)?;
+    if let Some(c) = &r.conditions_toml {
+        let name = format!("{stem}.conditions.toml");
+        file.adhesion.conditions_file = Some(name.clone());
+        write_text(&path.with_file_name(&name), c)?;
+    }
+    let text = format!(
+        "# Scenario of {stem}, written by adhesion-cli {} simulate.\n# Repeat with: adhesion-cli simulate --scenario {stem}.scenario.toml --output {stem}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        file.to_toml_string()
+    );
+    write_text(&path.with_file_name(format!("{stem}.scenario.toml")), &text)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    let mut o = Output::open(&OutputTarget::File(path.to_path_buf()))?;
+    o.write_all(text.as_bytes())?;
+    o.commit()
+}

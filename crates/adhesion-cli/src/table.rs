@@ -1,0 +1,212 @@
+//! Reading CSV input: named numeric columns, row by row (streaming) or all at once, with
+//! errors that name the file, the line and the column.
+//!
+//! Rules (the file-format contract in `docs/file-formats.md`): comma separated, one header
+//! row, `time_s` first for time series; a UTF-8 byte-order mark is ignored; cells are
+//! parsed as f64 (`nan`/`inf` are accepted by the parser and then refused or handled by the
+//! caller's policy); a row with the wrong number of cells is an error naming its line.
+
+use anyhow::{Context, Result, bail};
+use std::fs::File;
+use std::io::{self, BufReader, Read};
+
+/// Where CSV comes from: a file, or standard input for `-`.
+pub fn open_source(path: &str) -> Result<(Box<dyn Read>, String)> {
+    if path == "-" {
+        Ok((Box::new(io::stdin().lock()), "standard input".to_string()))
+    } else {
+        let f = File::open(path).with_context(|| format!("cannot open {path}"))?;
+        Ok((
+            Box::new(BufReader::with_capacity(1 << 16, f)),
+            path.to_string(),
+        ))
+    }
+}
+
+/// A streaming reader of selected numeric columns.
+pub struct ColumnReader {
+    reader: csv::Reader<Box<dyn Read>>,
+    name: String,
+    headers: Vec<String>,
+    indices: Vec<usize>,
+    record: csv::StringRecord,
+}
+
+impl ColumnReader {
+    /// Opens `path` (or `-`) and resolves `wanted` column names; a missing column is an
+    /// error listing the columns that exist.
+    pub fn open(path: &str, wanted: &[&str]) -> Result<Self> {
+        let (src, name) = open_source(path)?;
+        Self::from_reader(src, name, wanted)
+    }
+
+    /// As [`ColumnReader::open`], from any reader.
+    pub fn from_reader(src: Box<dyn Read>, name: String, wanted: &[&str]) -> Result<Self> {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .flexible(false)
+            .trim(csv::Trim::All)
+            .from_reader(src);
+        let headers: Vec<String> = reader
+            .headers()
+            .with_context(|| format!("{name}: cannot read the header row"))?
+            .iter()
+            .enumerate()
+            .map(|(i, h)| {
+                if i == 0 {
+                    h.trim_start_matches('\u{feff}').to_string()
+                } else {
+                    h.to_string()
+                }
+            })
+            .collect();
+        if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
+            bail!("{name}: empty file (no header row)");
+        }
+        if headers.len() == 1 && headers[0].contains(';') {
+            bail!(
+                "{name}: the header has one column containing ';' — the file must be comma separated"
+            );
+        }
+        for (i, h) in headers.iter().enumerate() {
+            if headers[..i].contains(h) {
+                bail!("{name}: column '{h}' appears twice in the header");
+            }
+        }
+        let mut indices = Vec::with_capacity(wanted.len());
+        for w in wanted {
+            match headers.iter().position(|h| h == w) {
+                Some(i) => indices.push(i),
+                None => bail!(
+                    "{name}: missing column '{w}' (columns present: {})",
+                    headers.join(", ")
+                ),
+            }
+        }
+        Ok(Self {
+            reader,
+            name,
+            headers,
+            indices,
+            record: csv::StringRecord::new(),
+        })
+    }
+
+    /// All column names of the file.
+    pub fn headers(&self) -> &[String] {
+        &self.headers
+    }
+
+    /// The source's name for messages.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Reads the next row into `out` (one value per wanted column). Returns the 1-based
+    /// line number of the row, or `None` at the end. Does not allocate per row.
+    pub fn next_row(&mut self, out: &mut [f64]) -> Result<Option<u64>> {
+        let more = self.reader.read_record(&mut self.record).map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line());
+            match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => anyhow::anyhow!(
+                    "{}: line {line} has {len} cells, the header has {expected_len}",
+                    self.name
+                ),
+                _ => anyhow::anyhow!("{}: line {line}: {e}", self.name),
+            }
+        })?;
+        if !more {
+            return Ok(None);
+        }
+        let line = self.record.position().map_or(0, |p| p.line());
+        for (slot, &i) in out.iter_mut().zip(&self.indices) {
+            let cell = &self.record[i];
+            *slot = cell.parse::<f64>().map_err(|_| {
+                anyhow::anyhow!(
+                    "{}: line {line}, column '{}': '{cell}' is not a number",
+                    self.name,
+                    self.headers[i]
+                )
+            })?;
+        }
+        Ok(Some(line))
+    }
+
+    /// The raw text of a column in the current row (e.g. a condition label).
+    pub fn text(&self, column: usize) -> &str {
+        self.record.get(column).unwrap_or("")
+    }
+}
+
+/// Whole columns read into memory.
+#[derive(Debug, Clone)]
+pub struct Columns {
+    /// The column names asked for.
+    pub names: Vec<String>,
+    /// One vector per name.
+    pub data: Vec<Vec<f64>>,
+    /// The line number of each row.
+    pub lines: Vec<u64>,
+}
+
+impl Columns {
+    /// Reads `wanted` columns of `path` entirely.
+    pub fn read(path: &str, wanted: &[&str]) -> Result<Self> {
+        let mut r = ColumnReader::open(path, wanted)?;
+        let mut data = vec![Vec::new(); wanted.len()];
+        let mut lines = Vec::new();
+        let mut row = vec![0.0; wanted.len()];
+        while let Some(line) = r.next_row(&mut row)? {
+            for (col, v) in data.iter_mut().zip(&row) {
+                col.push(*v);
+            }
+            lines.push(line);
+        }
+        if lines.is_empty() {
+            bail!("{}: no data rows after the header", r.name());
+        }
+        Ok(Self {
+            names: wanted.iter().map(|s| s.to_string()).collect(),
+            data,
+            lines,
+        })
+    }
+
+    /// The column of that name.
+    pub fn get(&self, name: &str) -> &[f64] {
+        let i = self.names.iter().position(|n| n == name).unwrap_or(0);
+        &self.data[i]
+    }
+}
+
+/// Checks that `time` is finite, increasing and uniform within 1e-6 relative (or 1 µs),
+/// and returns the sample interval. Errors name the line.
+pub fn uniform_interval(name: &str, time: &[f64], lines: &[u64]) -> Result<f64> {
+    if time.len() < 2 {
+        bail!("{name}: needs at least 2 rows to know the sample interval");
+    }
+    let dt = time[1] - time[0];
+    if !(dt.is_finite() && dt > 0.0) {
+        bail!(
+            "{name}: line {}: time_s must increase (got {} after {})",
+            lines[1],
+            time[1],
+            time[0]
+        );
+    }
+    let tol = (1e-6 * dt).max(1e-9);
+    for k in 1..time.len() {
+        let step = time[k] - time[k - 1];
+        if !time[k].is_finite() || (step - dt).abs() > tol.max(1e-9 * time[k].abs()) {
+            bail!(
+                "{name}: line {}: non-uniform time step {} s (the first step is {} s); the sample interval must be uniform",
+                lines[k],
+                step,
+                dt
+            );
+        }
+    }
+    Ok(dt)
+}
