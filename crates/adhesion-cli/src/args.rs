@@ -33,6 +33,14 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Simulate(crate::simulate::SimulateArgs),
 
+    /// Estimate the wheel/rail lateral forces and yaw torques from a sensor CSV
+    /// (Kalman–Bucy filter with static gains), row by row.
+    ///
+    /// Output columns: time_s, distance_m and speed_mps (when present in the input),
+    /// ws1..4_force_lat_est_n, ws1..4_torque_yaw_est_nm. With truth columns in the
+    /// input, R² per channel is printed after --settle seconds.
+    Estimate(crate::estimate::EstimateArgs),
+
     /// Signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns.
     Analyze(crate::analyze::AnalyzeArgs),
 }

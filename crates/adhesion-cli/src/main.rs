@@ -9,6 +9,7 @@
 mod analyze;
 mod args;
 mod creep_curve;
+mod estimate;
 mod output;
 mod simulate;
 mod table;
@@ -21,6 +22,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         args::Command::CreepCurve(a) => creep_curve::run(&a),
         args::Command::Simulate(a) => simulate::run(&a),
+        args::Command::Estimate(a) => estimate::run(&a),
         args::Command::Analyze(a) => analyze::run(&a),
     };
     match result {

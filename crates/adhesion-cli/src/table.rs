@@ -30,9 +30,20 @@ pub struct ColumnReader {
     headers: Vec<String>,
     indices: Vec<usize>,
     record: csv::StringRecord,
+    empty_as_nan: bool,
 }
 
 impl ColumnReader {
+    /// Reads an empty cell as NaN (a gap the caller's policy handles) instead of refusing it.
+    pub fn set_empty_as_nan(&mut self, yes: bool) {
+        self.empty_as_nan = yes;
+    }
+
+    /// Index (into the file's columns) of a column, if present.
+    pub fn position(&self, name: &str) -> Option<usize> {
+        self.headers.iter().position(|h| h == name)
+    }
+
     /// Opens `path` (or `-`) and resolves `wanted` column names; a missing column is an
     /// error listing the columns that exist.
     pub fn open(path: &str, wanted: &[&str]) -> Result<Self> {
@@ -89,6 +100,7 @@ impl ColumnReader {
             headers,
             indices,
             record: csv::StringRecord::new(),
+            empty_as_nan: false,
         })
     }
 
@@ -123,6 +135,10 @@ impl ColumnReader {
         let line = self.record.position().map_or(0, |p| p.line());
         for (slot, &i) in out.iter_mut().zip(&self.indices) {
             let cell = &self.record[i];
+            if self.empty_as_nan && cell.is_empty() {
+                *slot = f64::NAN;
+                continue;
+            }
             *slot = cell.parse::<f64>().map_err(|_| {
                 anyhow::anyhow!(
                     "{}: line {line}, column '{}': '{cell}' is not a number",

@@ -186,4 +186,108 @@ pub enum EstimatorError {
     /// non-finite or astronomically large inputs).
     #[error("Padé denominator V - U of the matrix exponential is singular")]
     SingularPadeDenominator,
+
+    /// A tuning value is outside its accepted range (or not finite).
+    #[error("tuning {field} = {value} is invalid; expected {expected}")]
+    InvalidTuning {
+        /// TOML key of the field, e.g. `"sensors.accel_noise_mps2"`.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The accepted range, with its unit.
+        expected: &'static str,
+    },
+
+    /// A tuning TOML document could not be parsed (syntax, unknown key, wrong type).
+    #[error("estimator tuning file: {message}")]
+    TuningToml {
+        /// The parser's message (names the line and the key).
+        message: String,
+    },
+
+    /// The vehicle's suspension cannot be written in deflection coordinates (the
+    /// deflections plus the body's lateral and yaw coordinates are not independent), or
+    /// the reduction to deflection coordinates is not exact.
+    #[error(
+        "design model: {what} (coupling {coupling:e} relative to the largest entry; must be 0)"
+    )]
+    DesignModel {
+        /// What failed.
+        what: &'static str,
+        /// The offending relative magnitude.
+        coupling: f64,
+    },
+
+    /// The design model is not detectable with the chosen sensors: a mode with
+    /// non-negative real part is invisible to every sensor (PBH test).
+    #[error(
+        "design model not detectable: mode at {eigenvalue_re} {eigenvalue_im:+}i 1/s is \
+         unobservable (PBH ratio {pbh_ratio:e} < {threshold:e}); it involves mostly state \
+         {state}. Sensors enabled: {sensors}"
+    )]
+    Undetectable {
+        /// Real part of the mode's eigenvalue \[1/s\].
+        eigenvalue_re: f64,
+        /// Imaginary part \[rad/s\].
+        eigenvalue_im: f64,
+        /// σ_min of the scaled PBH matrix over its norm.
+        pbh_ratio: f64,
+        /// Threshold applied.
+        threshold: f64,
+        /// Name of the state with the largest (scaled) eigenvector component.
+        state: &'static str,
+        /// Number of sensors enabled.
+        sensors: usize,
+    },
+
+    /// A force or torque channel is unobservable with the chosen sensors: a (stable)
+    /// mode of the force prior is invisible to every sensor, so the filter would only
+    /// ever return its prior (zero) for it.
+    #[error(
+        "force channel {state} is unobservable with the chosen sensors (mode at \
+         {eigenvalue_re} 1/s, PBH ratio {pbh_ratio:e} < {threshold:e}); the yaw torques need \
+         the wheelset yaw-rate gyros"
+    )]
+    ForceUnobservable {
+        /// Name of the force state with the largest eigenvector component.
+        state: &'static str,
+        /// Real part of the mode's eigenvalue \[1/s\].
+        eigenvalue_re: f64,
+        /// σ_min of the scaled PBH matrix over its norm.
+        pbh_ratio: f64,
+        /// Threshold applied.
+        threshold: f64,
+    },
+
+    /// The doubling iteration for the discrete Riccati equation did not converge.
+    #[error(
+        "discrete Riccati doubling did not converge in {iterations} iterations (relative \
+         change {relative_change:e}); the sampled model is probably not detectable"
+    )]
+    DareNotConverged {
+        /// Iterations performed.
+        iterations: usize,
+        /// Last relative change.
+        relative_change: f64,
+    },
+
+    /// The discrete filter is not stable (spectral radius of `Φ(I − LC)` ≥ 1).
+    #[error("discrete filter unstable: spectral radius {spectral_radius} >= 1")]
+    DiscreteFilterUnstable {
+        /// Largest eigenvalue magnitude of `Φ(I − LC)`.
+        spectral_radius: f64,
+    },
+
+    /// A batch input and output do not have the same number of rows.
+    #[error("batch output has {output_rows} rows, input has {input_rows}; they must match")]
+    BatchLength {
+        /// Input rows.
+        input_rows: usize,
+        /// Output rows.
+        output_rows: usize,
+    },
+
+    /// No sensor is enabled.
+    #[error("no sensor enabled; the estimator needs at least the wheelset sensors")]
+    NoSensors,
 }

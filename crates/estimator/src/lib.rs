@@ -1,8 +1,23 @@
-//! Numerical core of the adhesion estimator: the continuous algebraic Riccati equation
-//! (CARE) that gives the steady-state Kalman–Bucy gain, the matrix exponential, and the
-//! exact discretisation needed to run the filter on a sampled sensor stream.
+//! The creep-force estimator: from the inertial sensors of a rail vehicle, the combined
+//! creep + gravitational-stiffness lateral force and yaw torque at each wheelset, by a
+//! static-gain Kalman filter on the vehicle model without its wheel/rail terms; and its
+//! numerical core, the continuous algebraic Riccati equation (CARE), the matrix
+//! exponential and exact discretisation.
 //!
 //! # What is modelled
+//!
+//! * [`design`]: the design model — `vehicle_dynamics::Vehicle::suspension_state_space`
+//!   in deflection coordinates (the unobservable rigid-body lateral position, velocity
+//!   and heading removed exactly), 25 states, plus one Gauss–Markov (or band-pass)
+//!   lateral-force and yaw-torque state per wheelset; the 14 default sensors; PBH
+//!   observability check. Never the wheel/rail terms, the adhesion label or the creep
+//!   law.
+//! * [`tuning`]: [`EstimatorTuning`] (TOML, validated): sensor noise, force prior.
+//! * [`filter`]: [`EstimatorGains`] (CARE, exact discretisation, steady-state discrete
+//!   filter from the DARE, computed once), the per-sample [`Estimator`] (no allocation,
+//!   NaN policy: skip the update and keep predicting), the [`FixedLagSmoother`] for
+//!   offline use, and [`r_squared`].
+//! * [`dare`]: the filter-form discrete Riccati equation by structured doubling.
 //!
 //! * [`riccati`]: stabilising solution of the control-form CARE
 //!   `AᵀX + XA − XBR⁻¹BᵀX + Q = 0` and of the filter (dual) form
@@ -20,8 +35,10 @@
 //!   to about 60 states (Hamiltonian 120 × 120).
 //! * `R` is symmetric positive definite; `Q` (and `GQGᵀ`) symmetric, normally positive
 //!   semidefinite. A *stabilising* solution is returned or a typed error.
-//! * Design-time routines: they allocate and are meant to run once; the per-sample filter
-//!   (added later) reuses their results.
+//! * Design-time routines allocate and run once; the per-sample filter reuses their
+//!   results and does not allocate.
+//! * The estimator assumes the sensor model of `vehicle_dynamics` (white noise per sample,
+//!   no bias) and a vehicle whose suspension has the plan-view layout of `vehicle_dynamics`.
 //!
 //! # Conventions
 //!
@@ -33,8 +50,13 @@
 //! states have. State scale factors `d_i` are *typical magnitudes* of state `i` in its
 //! own unit (`x = D x̃`).
 //!
-//! Not covered: the vehicle design model and the filter itself, discrete-time Riccati
-//! equations, cross-weighting terms (`S`/`N` in `xᵀNu`), descriptor systems.
+//! Estimator conventions: channels `[F_1..F_4, M_1..M_4]` (N, N·m; forces and torques of
+//! the rail on the wheelset, wheelsets numbered from the front), sensors in
+//! `vehicle_dynamics::sensor_column_names()` order.
+//!
+//! Not covered: cross-weighting terms (`S`/`N` in `xᵀNu`), descriptor systems, sensor
+//! bias states, gain scheduling with speed (the gains are for one tuning), multiple-model
+//! banks.
 //!
 //! # Example
 //!
@@ -66,6 +88,29 @@
 //! # Ok::<(), estimator::EstimatorError>(())
 //! ```
 //!
+//! The estimator: gains once, then one sample at a time (14 sensors in CSV column
+//! order):
+//!
+//! ```
+//! use std::sync::Arc;
+//! use estimator::{Estimator, EstimatorGains, EstimatorTuning, SensorLayout};
+//!
+//! let tuning = EstimatorTuning::bundled_default()?;
+//! let gains = Arc::new(EstimatorGains::new(
+//!     &vehicle_dynamics::Vehicle::mk3(),
+//!     &tuning,
+//!     &SensorLayout::all(),
+//! )?);
+//! let mut est = Estimator::new(gains.clone());
+//! let e = est.update(&[0.0; 14]); // at rest: zero forces
+//! assert_eq!(e.force_lat_n, [0.0; 4]);
+//! let mut missing = [0.0; 14];
+//! missing[3] = f64::NAN; // update skipped, prediction returned
+//! est.update(&missing);
+//! assert_eq!(est.skipped_updates(), 1);
+//! # Ok::<(), estimator::EstimatorError>(())
+//! ```
+//!
 //! ## References
 //!
 //! * R. Byers, "Solving the algebraic Riccati equation with the matrix sign function",
@@ -78,18 +123,35 @@
 //!   revisited", SIAM J. Matrix Anal. Appl. 26 (2005) 1179–1193.
 //! * C. F. Van Loan, "Computing integrals involving the matrix exponential", IEEE Trans.
 //!   Automatic Control 23 (1978) 395–404.
+//! * E. K.-W. Chu, H.-Y. Fan, W.-W. Lin, C.-S. Wang, "Structure-preserving algorithms for
+//!   periodic discrete-time algebraic Riccati equations", Int. J. Control 77 (2004)
+//!   767–788 (the doubling algorithm).
+//! * H. E. Rauch, F. Tung, C. T. Striebel, "Maximum likelihood estimates of linear
+//!   dynamic systems", AIAA J. 3 (1965) 1445–1450 (the smoother).
+//! * C. P. Ward, R. M. Goodall, R. Dixon, "Contact force estimation in the railway
+//!   vehicle wheel-rail interface", IFAC World Congress 2011.
 //! * A. J. Laub, "A Schur method for solving algebraic Riccati equations", IEEE Trans.
 //!   Automatic Control 24 (1979) 913–921 (the eigenvector/Schur approach used for the
 //!   optional LAPACK cross-check).
 
+pub mod dare;
+pub mod design;
 pub mod error;
 pub mod expm;
+pub mod filter;
 pub mod riccati;
+pub mod tuning;
 mod validate;
 
+pub use dare::{DareSolution, solve_filter_dare};
+pub use design::{DesignModel, ModeObservability, N_CHANNELS, N_SENSORS, SensorLayout};
 pub use error::EstimatorError;
 pub use expm::{DiscreteNoise, ZohModel, discrete_process_noise, discretise_zoh, expm};
+pub use filter::{
+    Discretisation, Estimate, Estimator, EstimatorGains, FixedLagSmoother, r_squared,
+};
 pub use riccati::{
     CareOptions, CareProblem, CareSolution, CareStatistics, FilterCareProblem, FilterCareSolution,
     SignScaling, StateScaling, solve_care, solve_filter_care,
 };
+pub use tuning::EstimatorTuning;

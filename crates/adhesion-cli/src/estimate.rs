@@ -1,0 +1,376 @@
+//! `adhesion-cli estimate`: sensor CSV in, estimated wheel/rail forces CSV out, row by row.
+//!
+//! The estimator sees only the 14 sensor columns (never the truth columns, the adhesion
+//! label or any creep law). When the truth columns are present, R² per wheelset channel is
+//! computed after a settling time and printed (and written with `--r2-output`).
+//!
+//! Input policy: `time_s` must be uniform (the sample interval is taken from the first two
+//! rows; a row whose step differs is refused with its line number); an empty or NaN sensor
+//! cell is a gap: the filter skips that sample's measurement update and keeps predicting
+//! (documented in the estimator crate); an infinite value is refused.
+
+use crate::args::float_in;
+use crate::output::{Output, OutputTarget};
+use crate::table::ColumnReader;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use estimator::{
+    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout,
+};
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+use vehicle_dynamics::{Vehicle, VehicleParams, sensor_column_names};
+
+/// Arguments of `estimate`.
+#[derive(Debug, Args)]
+pub struct EstimateArgs {
+    /// Sensor CSV (the columns of `simulate`; truth columns optional), or - for stdin.
+    #[arg(long, short, default_value = "-")]
+    pub input: String,
+    /// Estimates CSV, or - for standard output (files are written atomically).
+    #[arg(long, short, default_value = "-")]
+    pub output: String,
+    /// Vehicle TOML used to build the filter's design model; default the bundled Mk3.
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Estimator tuning TOML (see fixtures/estimator/default.toml); its sample rate is
+    /// replaced by the input's.
+    #[arg(long)]
+    pub tuning: Option<PathBuf>,
+    /// When truth columns are present: write R² per channel to this CSV.
+    #[arg(long)]
+    pub r2_output: Option<PathBuf>,
+    /// Offline mode: a fixed-lag (Rauch–Tung–Striebel) smoother with this lag [s], 0–10
+    /// (0 = the causal filter, streaming). The smoother reads the whole input first; a
+    /// lag of 0.3 s lifts R² markedly (docs/estimator.md).
+    #[arg(long, default_value = "0", value_parser = float_in(0.0, 10.0, "s"))]
+    pub lag: f64,
+    /// Settling time excluded from R² [s], 0–600.
+    #[arg(long, default_value = "2", value_parser = float_in(0.0, 600.0, "s"))]
+    pub settle: f64,
+    /// Do not print the summary (R², gaps) on standard error.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The estimates CSV header.
+pub fn header(pass: &[&str]) -> String {
+    let mut h = vec!["time_s".to_string()];
+    h.extend(pass.iter().map(|s| s.to_string()));
+    for i in 1..=4 {
+        h.push(format!("ws{i}_force_lat_est_n"));
+    }
+    for i in 1..=4 {
+        h.push(format!("ws{i}_torque_yaw_est_nm"));
+    }
+    h.join(",")
+}
+
+/// Running R² of one channel.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct R2Acc {
+    n: f64,
+    sum: f64,
+    sum_sq: f64,
+    sse: f64,
+}
+
+impl R2Acc {
+    /// Adds one (truth, estimate) pair.
+    pub fn push(&mut self, truth: f64, est: f64) {
+        self.n += 1.0;
+        self.sum += truth;
+        self.sum_sq += truth * truth;
+        self.sse += (truth - est) * (truth - est);
+    }
+    /// R² = 1 − SSE/SST (NaN with fewer than 2 samples or a constant truth).
+    pub fn value(&self) -> f64 {
+        let sst = self.sum_sq - self.sum * self.sum / self.n;
+        if self.n < 2.0 || sst <= 0.0 {
+            f64::NAN
+        } else {
+            1.0 - self.sse / sst
+        }
+    }
+}
+
+/// Channel names of the 8 estimates, in `Estimate::channels` order.
+pub fn channel_names() -> [String; 8] {
+    std::array::from_fn(|k| {
+        if k < 4 {
+            format!("ws{}_force_lat", k + 1)
+        } else {
+            format!("ws{}_torque_yaw", k - 3)
+        }
+    })
+}
+
+/// Loads the vehicle and the tuning and computes the gains for sample interval `dt`.
+pub fn build_gains(
+    vehicle: Option<&PathBuf>,
+    tuning: Option<&PathBuf>,
+    dt: f64,
+) -> Result<EstimatorGains> {
+    let params = match vehicle {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read vehicle file {}", p.display()))?;
+            VehicleParams::from_toml_str(&t)
+                .with_context(|| format!("in vehicle file {}", p.display()))?
+        }
+        None => VehicleParams::mk3(),
+    };
+    let vehicle = Vehicle::new(params).context("vehicle")?;
+    let mut tuning = match tuning {
+        Some(p) => {
+            let t = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read tuning file {}", p.display()))?;
+            EstimatorTuning::from_toml_str(&t)
+                .with_context(|| format!("in tuning file {}", p.display()))?
+        }
+        None => EstimatorTuning::bundled_default().context("bundled estimator tuning")?,
+    };
+    let rate = 1.0 / dt;
+    if !(10.0..=2000.0).contains(&rate) {
+        bail!(
+            "sample rate {rate} Hz (time step {dt} s) is outside the accepted range [10, 2000] Hz"
+        );
+    }
+    tuning.sample_rate_hz = rate;
+    EstimatorGains::new(&vehicle, &tuning, &SensorLayout::default()).context("estimator gains")
+}
+
+/// A row read ahead: (line, wanted values, pass-through values, truth values).
+type BufferedRow = (u64, Vec<f64>, Vec<f64>, Option<Vec<f64>>);
+
+/// Scores (after the settling time) and writes one estimate row.
+#[allow(clippy::too_many_arguments)]
+fn emit_row(
+    settle_from: f64,
+    t: f64,
+    passv: &[f64],
+    truth: Option<&[f64]>,
+    e: &Estimate,
+    acc: &mut [R2Acc; 8],
+    line_buf: &mut String,
+    out: &mut Output,
+) -> Result<()> {
+    if let Some(tr) = truth
+        && t >= settle_from
+    {
+        for (k, (a, b)) in tr.iter().zip(e.channels()).enumerate() {
+            acc[k].push(*a, b);
+        }
+    }
+    line_buf.clear();
+    let _ = write!(line_buf, "{}", t + 0.0);
+    for v in passv {
+        let _ = write!(line_buf, ",{}", v + 0.0);
+    }
+    for v in e.channels() {
+        let _ = write!(line_buf, ",{}", v + 0.0);
+    }
+    line_buf.push('\n');
+    out.write_all(line_buf.as_bytes())?;
+    Ok(())
+}
+
+/// Runs the command.
+pub fn run(args: &EstimateArgs) -> Result<()> {
+    let sensor_names = sensor_column_names();
+    let mut wanted: Vec<&str> = vec!["time_s"];
+    wanted.extend(sensor_names.iter().map(String::as_str));
+    let mut reader = ColumnReader::open(&args.input, &wanted)?;
+    reader.set_empty_as_nan(true);
+    let name = reader.name().to_string();
+
+    // Optional pass-through and truth columns.
+    let pass: Vec<&str> = ["distance_m", "speed_mps"]
+        .into_iter()
+        .filter(|c| reader.position(c).is_some())
+        .collect();
+    let truth_names: Vec<String> = (1..=4)
+        .map(|i| format!("ws{i}_force_lat_true_n"))
+        .chain((1..=4).map(|i| format!("ws{i}_torque_yaw_true_nm")))
+        .collect();
+    let truth_idx: Option<Vec<usize>> = truth_names.iter().map(|c| reader.position(c)).collect();
+    let pass_idx: Vec<usize> = pass.iter().filter_map(|c| reader.position(c)).collect();
+    if args.r2_output.is_some() && truth_idx.is_none() {
+        bail!(
+            "{name}: --r2-output needs the truth columns (ws1_force_lat_true_n ... ws4_torque_yaw_true_nm), which the input does not have"
+        );
+    }
+
+    let mut row = vec![0.0; wanted.len()];
+    let mut first: Vec<BufferedRow> = Vec::with_capacity(2);
+    let extra = |r: &ColumnReader, idx: &[usize]| -> Result<Vec<f64>> {
+        idx.iter()
+            .map(|&i| {
+                let t = r.text(i);
+                t.parse::<f64>().with_context(|| {
+                    format!("{name}: column '{}': '{t}' is not a number", r.headers()[i])
+                })
+            })
+            .collect()
+    };
+    while first.len() < 2 {
+        match reader.next_row(&mut row)? {
+            Some(line) => {
+                let p = extra(&reader, &pass_idx)?;
+                let t = match &truth_idx {
+                    Some(ix) => Some(extra(&reader, ix)?),
+                    None => None,
+                };
+                first.push((line, row.clone(), p, t));
+            }
+            None => bail!("{name}: needs at least 2 data rows to know the sample interval"),
+        }
+    }
+    let t0 = first[0].1[0];
+    let dt = first[1].1[0] - t0;
+    if !(dt.is_finite() && dt > 0.0) {
+        bail!(
+            "{name}: line {}: time_s must increase (got {} after {t0})",
+            first[1].0,
+            first[1].1[0]
+        );
+    }
+    let gains = Arc::new(build_gains(
+        args.vehicle.as_ref(),
+        args.tuning.as_ref(),
+        dt,
+    )?);
+    let lag_samples = (args.lag / dt).round() as usize;
+    let mut smoother = if lag_samples > 0 {
+        Some(FixedLagSmoother::new(gains.clone(), lag_samples).context("smoother")?)
+    } else {
+        None
+    };
+    let mut est = Estimator::new(gains);
+    // Offline (smoother) mode keeps every row: (time, pass-through, truth, sensors).
+    let mut stored: Vec<(f64, Vec<f64>, Option<Vec<f64>>)> = Vec::new();
+    let mut stored_sensors: Vec<[f64; 14]> = Vec::new();
+
+    let mut out = Output::open(&OutputTarget::parse(&args.output))?;
+    writeln!(out, "{}", header(&pass))?;
+    let mut acc = [R2Acc::default(); 8];
+    let mut line_buf = String::with_capacity(512);
+    let mut gaps = 0u64;
+    let mut rows = 0u64;
+    let mut prev_t = t0 - dt;
+    let tol = (1e-6 * dt).max(1e-9);
+    let mut sensors = [0.0; 14];
+    let settle_from = t0 + args.settle;
+    let emit = |t: f64,
+                passv: &[f64],
+                truth: Option<&[f64]>,
+                e: &Estimate,
+                acc: &mut [R2Acc; 8],
+                line_buf: &mut String,
+                out: &mut Output| {
+        emit_row(settle_from, t, passv, truth, e, acc, line_buf, out)
+    };
+    let mut handle = |line: u64,
+                      vals: &[f64],
+                      passv: &[f64],
+                      truth: Option<&[f64]>,
+                      out: &mut Output|
+     -> Result<()> {
+        let t = vals[0];
+        if !t.is_finite() || ((t - prev_t) - dt).abs() > tol.max(1e-9 * t.abs()) {
+            bail!(
+                "{name}: line {line}: non-uniform time step ({t} s after {prev_t} s; the sample interval is {dt} s)"
+            );
+        }
+        prev_t = t;
+        sensors.copy_from_slice(&vals[1..15]);
+        for (k, v) in sensors.iter().enumerate() {
+            if v.is_infinite() {
+                bail!(
+                    "{name}: line {line}, column '{}': infinite value",
+                    sensor_names[k]
+                );
+            }
+        }
+        if sensors.iter().any(|v| v.is_nan()) {
+            gaps += 1;
+        }
+        rows += 1;
+        if lag_samples > 0 {
+            stored.push((t, passv.to_vec(), truth.map(<[f64]>::to_vec)));
+            stored_sensors.push(sensors);
+            return Ok(());
+        }
+        let e: Estimate = est.update(&sensors);
+        emit(t, passv, truth, &e, &mut acc, &mut line_buf, out)
+    };
+    for (line, vals, p, t) in &first {
+        handle(*line, vals, p, t.as_deref(), &mut out)?;
+    }
+    let mut passv = vec![0.0; pass_idx.len()];
+    let mut truthv = vec![0.0; 8];
+    while let Some(line) = reader.next_row(&mut row)? {
+        for (slot, &i) in passv.iter_mut().zip(&pass_idx) {
+            let t = reader.text(i);
+            *slot = t.parse().with_context(|| {
+                format!(
+                    "{name}: line {line}, column '{}': '{t}' is not a number",
+                    reader.headers()[i]
+                )
+            })?;
+        }
+        let truth = match &truth_idx {
+            Some(ix) => {
+                for (slot, &i) in truthv.iter_mut().zip(ix) {
+                    let t = reader.text(i);
+                    *slot = t.parse().with_context(|| {
+                        format!(
+                            "{name}: line {line}, column '{}': '{t}' is not a number",
+                            reader.headers()[i]
+                        )
+                    })?;
+                }
+                Some(truthv.as_slice())
+            }
+            None => None,
+        };
+        handle(line, &row, &passv, truth, &mut out)?;
+    }
+    if let Some(sm) = smoother.as_mut() {
+        let mut smoothed = vec![Estimate::default(); stored_sensors.len()];
+        sm.smooth_into(&stored_sensors, &mut smoothed)
+            .context("smoother")?;
+        for ((t, p, tr), e) in stored.iter().zip(&smoothed) {
+            emit(*t, p, tr.as_deref(), e, &mut acc, &mut line_buf, &mut out)?;
+        }
+    }
+    out.commit()?;
+
+    if truth_idx.is_some() {
+        let names = channel_names();
+        if let Some(p) = &args.r2_output {
+            let mut o = Output::open(&OutputTarget::File(p.clone()))?;
+            writeln!(o, "channel,r2,samples")?;
+            for (n, a) in names.iter().zip(&acc) {
+                writeln!(o, "{n},{},{}", a.value(), a.n)?;
+            }
+            o.commit()?;
+        }
+        if !args.quiet {
+            let mut s = format!("R² after {} s settling:", args.settle);
+            for (n, a) in names.iter().zip(&acc) {
+                let _ = write!(s, " {n}={:.3}", a.value());
+            }
+            eprintln!("{s}");
+        }
+    }
+    if !args.quiet {
+        eprintln!(
+            "estimated {rows} samples at {:.0} Hz; {gaps} rows with gaps (measurement update skipped)",
+            1.0 / dt
+        );
+    }
+    Ok(())
+}

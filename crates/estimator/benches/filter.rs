@@ -1,0 +1,63 @@
+#![allow(missing_docs)]
+//! Estimator throughput (samples/s on one core) and gain computation time.
+//!
+//! `CARGO_TARGET_DIR=/work/target-estimator cargo bench -p estimator --bench filter -- --warm-up-time 1 --measurement-time 2`
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use estimator::{Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use vehicle_dynamics::Vehicle;
+
+fn rows(n: usize) -> Vec<[f64; 14]> {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    (0..n)
+        .map(|_| std::array::from_fn(|_| 0.05 * rng.random_range(-1.0..1.0)))
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let vehicle = Vehicle::mk3();
+    let tuning = EstimatorTuning::default();
+    let layout = SensorLayout::all();
+    let mut g = c.benchmark_group("gains");
+    g.sample_size(10);
+    g.bench_function("design_care_dare", |b| {
+        b.iter(|| EstimatorGains::new(black_box(&vehicle), &tuning, &layout).expect("gains"))
+    });
+    g.finish();
+
+    let gains = Arc::new(EstimatorGains::new(&vehicle, &tuning, &layout).expect("gains"));
+    let data = rows(10_000);
+    let mut g = c.benchmark_group("throughput");
+    g.throughput(Throughput::Elements(data.len() as u64));
+    g.bench_function("filter_update", |b| {
+        let mut est = Estimator::new(gains.clone());
+        b.iter(|| {
+            let mut acc = 0.0;
+            for r in &data {
+                acc += est.update(black_box(r)).force_lat_n[0];
+            }
+            acc
+        })
+    });
+    g.bench_function("smoother_push_lag60", |b| {
+        let mut sm = FixedLagSmoother::new(gains.clone(), 60).expect("smoother");
+        b.iter(|| {
+            let mut acc = 0.0;
+            for r in &data {
+                if let Some(e) = sm.push(black_box(r)) {
+                    acc += e.force_lat_n[0];
+                }
+            }
+            acc
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,96 @@
+//! R² of the estimator against the simulation's truth over conditions × speeds ×
+//! irregularity scales × sensor-noise levels; prints a Markdown table.
+//!
+//! `CARGO_TARGET_DIR=/work/target-estimator cargo run --release -p estimator --example r2_table`
+//!
+//! Each case: seeded 30 s run (seed 1), first 2 s discarded (filter settling). The tuning is
+//! the bundled default with its sensor noise set to the simulated noise (the sensor model
+//! is known); the force prior is the same for every case. "filter" is the causal
+//! default filter (Kalman–Bucy, exact ZOH discretisation), "smoother" the fixed-lag
+//! smoother with a 0.3 s lag (60 samples).
+use std::sync::Arc;
+
+use contact_model::AdhesionSet;
+use estimator::{
+    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout, r_squared,
+};
+use vehicle_dynamics::{Sample, Scenario, ScenarioFile, Simulation, Vehicle, VehicleParams};
+
+const SETTLE: usize = 400;
+
+fn r2_all(samples: &[Sample], est: &[Estimate]) -> [f64; 8] {
+    std::array::from_fn(|ch| {
+        let t: Vec<f64> = samples[SETTLE..]
+            .iter()
+            .map(|s| {
+                if ch < 4 {
+                    s.truth.force_lat_n[ch]
+                } else {
+                    s.truth.torque_yaw_nm[ch - 4]
+                }
+            })
+            .collect();
+        let e: Vec<f64> = est[SETTLE..].iter().map(|x| x.channels()[ch]).collect();
+        r_squared(&t, &e)
+    })
+}
+
+fn fmt(r: &[f64; 8]) -> String {
+    let min = r.iter().copied().fold(f64::INFINITY, f64::min);
+    let (k, _) = r.iter().enumerate().fold(
+        (0, f64::INFINITY),
+        |a, (i, &v)| if v < a.1 { (i, v) } else { a },
+    );
+    let name = if k < 4 {
+        format!("F{}", k + 1)
+    } else {
+        format!("M{}", k - 3)
+    };
+    let mean = r.iter().sum::<f64>() / 8.0;
+    format!("{min:.2} ({name}) | {mean:.2}")
+}
+
+fn main() {
+    let vehicle = Vehicle::mk3();
+    println!(
+        "| condition | speed m/s | irregularity | noise | filter min R² (channel) | filter mean | smoother min R² (channel) | smoother mean |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for noise in [1.0, 0.3, 0.1] {
+        let mut tuning = EstimatorTuning::default();
+        tuning.sensors.accel_noise_mps2 *= noise;
+        tuning.sensors.gyro_noise_radps *= noise;
+        let gains =
+            Arc::new(EstimatorGains::new(&vehicle, &tuning, &SensorLayout::all()).expect("gains"));
+        for cond in ["dry", "wet", "low", "very-low"] {
+            for speed in [20.0, 30.0, 50.0] {
+                for scale in [0.5, 1.0, 2.0] {
+                    let mut f = ScenarioFile::default();
+                    f.adhesion.default = cond.to_string();
+                    f.duration_s = 30.0;
+                    f.speed.constant_mps = Some(speed);
+                    f.irregularity.scale = scale;
+                    f.sensors.accel_noise_mps2 *= noise;
+                    f.sensors.gyro_noise_radps *= noise;
+                    let sc =
+                        Scenario::from_file(&f, VehicleParams::mk3(), AdhesionSet::presets(), None)
+                            .expect("scenario");
+                    let Ok((samples, _)) = Simulation::new(&sc).expect("sim").run_collect() else {
+                        println!("| {cond} | {speed} | {scale} | ×{noise} | diverged | | | |");
+                        continue;
+                    };
+                    let rows: Vec<[f64; 14]> = samples.iter().map(|s| s.sensors.values()).collect();
+                    let filt = Estimator::new(gains.clone()).estimate(&rows);
+                    let smooth = FixedLagSmoother::new(gains.clone(), 60)
+                        .expect("smoother")
+                        .smooth(&rows);
+                    println!(
+                        "| {cond} | {speed:.0} | {scale} | ×{noise} | {} | {} |",
+                        fmt(&r2_all(&samples, &filt)),
+                        fmt(&r2_all(&samples, &smooth))
+                    );
+                }
+            }
+        }
+    }
+}
