@@ -42,5 +42,67 @@ fig1:
     done
     {{fig}} render docs/figures/specs/fig1.toml
 
+# Paper Figure 2: estimated vs true yaw torque, leading wheelset, four constant conditions.
+fig2:
+    mkdir -p {{out}}
+    for c in dry wet low very-low; do \
+        {{cli}} simulate --condition $c --speed 30 --duration 20 --seed 1 -q --output {{out}}/fig2-$c.csv; \
+        {{cli}} estimate --input {{out}}/fig2-$c.csv --output {{out}}/fig2-$c-est.csv --r2-output {{out}}/fig2-$c-r2.csv -q; \
+    done
+    {{fig}} render docs/figures/specs/fig2.toml
+
+# The step test shared by Figures 4, 7 and 8: dry, then low from t = 15 s (leading
+# wheelset; the others follow), 30 m/s, irregularity scale SCALE.
+_step scale:
+    mkdir -p {{out}}
+    {{cli}} simulate --condition dry --step-at 15 --step-to low --speed 30 --duration 30 --seed 1 \
+        --irregularity-scale {{scale}} -q --output {{out}}/step-x{{scale}}.csv
+    {{cli}} estimate --input {{out}}/step-x{{scale}}.csv --output {{out}}/step-x{{scale}}-est.csv -q
+    {{cli}} estimate --input {{out}}/step-x{{scale}}.csv --output {{out}}/step-x{{scale}}-smooth.csv --lag 0.3 -q \
+        --keep ws1_lat_vel_true_mps,ws1_yaw_true_rad,ws1_yaw_rate_true_radps,ws1_lat_true_m,ws1_irregularity_m
+
+# Paper Figure 4: wavelet step test (3 s moving variance) on the estimated yaw torque of
+# the leading wheelset: scale 7 of the default 20 (2.9 Hz, where the change shows) and
+# the default set's 16th (0.46 Hz, where it does not; see docs/figures.md).
+fig4: (_step "1")
+    {{cli}} analyze wavelet --input {{out}}/step-x1-est.csv --column ws1_torque_yaw_est_nm \
+        --scale-index 7 --variance-window 3 --quiet --output {{out}}/fig4-wavelet.csv
+    {{cli}} analyze wavelet --input {{out}}/step-x1-est.csv --column ws1_torque_yaw_est_nm \
+        --scale-index 16 --variance-window 3 --quiet --output {{out}}/fig4-wavelet-s16.csv
+    {{fig}} render docs/figures/specs/fig4.toml
+
+# Paper Figures 5 and 6: wavelet variance (scale 7, 2.9 Hz) at constant adhesion for half/full/double
+# irregularity, without (5) and with (6) scaling by the known irregularity level
+# (scale x 3.3 mm, the rms of ERRI B176 low over 0.01-3 rad/m).
+fig5-6:
+    mkdir -p {{out}}
+    for s in 0.5 1 2; do for c in dry wet low very-low; do \
+        {{cli}} simulate --condition $c --speed 30 --duration 30 --seed 1 --irregularity-scale $s -q --output {{out}}/const-$c-x$s.csv; \
+        {{cli}} estimate --input {{out}}/const-$c-x$s.csv --output {{out}}/const-$c-x$s-est.csv -q; \
+        {{cli}} analyze wavelet --input {{out}}/const-$c-x$s-est.csv --column ws1_torque_yaw_est_nm \
+            --scale-index 7 --variance-window 3 --quiet --output {{out}}/fig5-$c-x$s.csv; \
+        {{cli}} analyze wavelet --input {{out}}/const-$c-x$s-est.csv --column ws1_torque_yaw_est_nm \
+            --scale-index 7 --variance-window 3 --irregularity-rms $(awk "BEGIN{print $s*0.0033}") --quiet --output {{out}}/fig6-$c-x$s.csv; \
+    done; done
+    {{fig}} render docs/figures/specs/fig5.toml docs/figures/specs/fig6.toml
+
+# Paper Figure 7: first-order output-regressor eigenvalue (5 s window, 2 s average) on the
+# step test at half, full and double irregularity.
+fig7: (_step "0.5") (_step "1") (_step "2")
+    for s in 0.5 1 2; do \
+        {{cli}} analyze regressor --input {{out}}/step-x$s-est.csv --column ws1_torque_yaw_est_nm \
+            --order 1 --window 5 --average 2 --quiet --output {{out}}/fig7-x$s.csv; \
+    done
+    {{fig}} render docs/figures/specs/fig7.toml
+
+# Paper Figure 8: lateral creep coefficient f22 identified over a 5 s window on the step
+# test at half, full and double irregularity (smoothed force estimate, true wheelset states).
+fig8: (_step "0.5") (_step "1") (_step "2")
+    for s in 0.5 1 2; do \
+        {{cli}} analyze traction --input {{out}}/step-x$s-smooth.csv --wheelset 1 \
+            --force ws1_force_lat_est_n --torque ws1_torque_yaw_est_nm --window 5 --quiet --output {{out}}/fig8-x$s.csv; \
+    done
+    {{fig}} render docs/figures/specs/fig8.toml
+
 # Every figure that exists so far.
-figures: fig-creep fig1
+figures: fig-creep fig1 fig2 fig4 fig5-6 fig7 fig8

@@ -47,6 +47,11 @@ pub struct EstimateArgs {
     /// lag of 0.3 s lifts R² markedly (docs/estimator.md).
     #[arg(long, default_value = "0", value_parser = float_in(0.0, 10.0, "s"))]
     pub lag: f64,
+    /// Extra numeric input columns to copy to the output (comma separated), e.g. truth
+    /// states for a later `analyze traction`. distance_m and speed_mps are always copied
+    /// when present.
+    #[arg(long, value_delimiter = ',')]
+    pub keep: Vec<String>,
     /// Settling time excluded from R² [s], 0–600.
     #[arg(long, default_value = "2", value_parser = float_in(0.0, 600.0, "s"))]
     pub settle: f64,
@@ -187,10 +192,21 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     let name = reader.name().to_string();
 
     // Optional pass-through and truth columns.
-    let pass: Vec<&str> = ["distance_m", "speed_mps"]
+    let mut pass: Vec<&str> = ["distance_m", "speed_mps"]
         .into_iter()
         .filter(|c| reader.position(c).is_some())
         .collect();
+    for k in &args.keep {
+        if reader.position(k).is_none() {
+            bail!(
+                "{name}: --keep column '{k}' is not in the input (columns present: {})",
+                reader.headers().join(", ")
+            );
+        }
+        if !pass.contains(&k.as_str()) {
+            pass.push(k.as_str());
+        }
+    }
     let truth_names: Vec<String> = (1..=4)
         .map(|i| format!("ws{i}_force_lat_true_n"))
         .chain((1..=4).map(|i| format!("ws{i}_torque_yaw_true_nm")))
