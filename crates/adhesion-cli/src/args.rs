@@ -41,6 +41,12 @@ pub enum Command {
     /// input, R² per channel is printed after --settle seconds.
     Estimate(crate::estimate::EstimateArgs),
 
+    /// The main job: simulate → estimate in memory on one scenario (defaults: bundled Mk3,
+    /// 30 m/s, ERRI low track, dry, seed 1, 60 s) and print the estimator's scores
+    /// against the truth. Takes every `simulate` option.
+    #[command(allow_negative_numbers = true)]
+    Run(crate::run::RunArgs),
+
     /// Signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns.
     Analyze(crate::analyze::AnalyzeArgs),
 }

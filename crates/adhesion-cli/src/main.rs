@@ -11,6 +11,7 @@ mod args;
 mod creep_curve;
 mod estimate;
 mod output;
+mod run;
 mod simulate;
 mod table;
 
@@ -23,6 +24,7 @@ fn main() -> ExitCode {
         args::Command::CreepCurve(a) => creep_curve::run(&a),
         args::Command::Simulate(a) => simulate::run(&a),
         args::Command::Estimate(a) => estimate::run(&a),
+        args::Command::Run(a) => run::run(&a),
         args::Command::Analyze(a) => analyze::run(&a),
     };
     match result {

@@ -1,0 +1,119 @@
+//! `adhesion-cli run`: the whole chain in memory on one scenario — simulate the bundled (or
+//! given) vehicle, estimate the wheel/rail forces from the simulated sensors alone, and
+//! score the estimates against the truth. Classification and evaluation against the
+//! adhesion truth join this chain with the fusion layer (issue 6).
+
+use crate::estimate::{R2Acc, build_gains, channel_names};
+use crate::output::{Output, OutputTarget};
+use crate::simulate::{SimulateArgs, resolve};
+use anyhow::{Context, Result};
+use clap::Args;
+use estimator::Estimator;
+use std::io::Write as _;
+use std::ops::ControlFlow;
+use std::sync::Arc;
+use vehicle_dynamics::Simulation;
+
+/// Arguments of `run`: every `simulate` option, plus scoring options.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario (same options as `simulate`; its --output is ignored here).
+    #[command(flatten)]
+    pub scenario: SimulateArgs,
+    /// Estimator tuning TOML; default fixtures/estimator/default.toml.
+    #[arg(long)]
+    pub tuning: Option<std::path::PathBuf>,
+    /// Settling time excluded from the scores [s].
+    #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    pub score_settle: f64,
+    /// Write the per-channel scores to this CSV (channel, r2, rms_true, rms_error).
+    #[arg(long)]
+    pub scores: Option<std::path::PathBuf>,
+}
+
+/// Runs the command.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let resolved = resolve(&args.scenario)?;
+    let sc = &resolved.scenario;
+    let sim = Simulation::new(sc).context("simulation")?;
+    let dt = 1.0 / sc.sample_rate_hz;
+    let gains = Arc::new(build_gains(
+        args.scenario.vehicle.as_ref(),
+        args.tuning.as_ref(),
+        dt,
+    )?);
+    let mut est = Estimator::new(gains);
+    let mut acc = [R2Acc::default(); 8];
+    let mut sq_true = [0.0; 8];
+    let mut sq_err = [0.0; 8];
+    let mut n = 0.0;
+    let started = std::time::Instant::now();
+    let summary = sim.run(|s| {
+        // Only the sensor readings reach the estimator.
+        let e = est.update(&s.sensors.values());
+        if s.time_s >= args.score_settle {
+            let truth: [f64; 8] = std::array::from_fn(|k| {
+                if k < 4 {
+                    s.truth.force_lat_n[k]
+                } else {
+                    s.truth.torque_yaw_nm[k - 4]
+                }
+            });
+            for (k, (t, e)) in truth.iter().zip(e.channels()).enumerate() {
+                acc[k].push(*t, e);
+                sq_true[k] += t * t;
+                sq_err[k] += (t - e) * (t - e);
+            }
+            n += 1.0;
+        }
+        ControlFlow::Continue(())
+    })?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let names = channel_names();
+    let mut out = String::new();
+    out.push_str("channel,r2,rms_true,rms_error\n");
+    for k in 0..8 {
+        out.push_str(&format!(
+            "{},{},{},{}\n",
+            names[k],
+            acc[k].value(),
+            (sq_true[k] / n).sqrt(),
+            (sq_err[k] / n).sqrt()
+        ));
+    }
+    if let Some(p) = &args.scores {
+        let mut o = Output::open(&OutputTarget::File(p.clone()))?;
+        o.write_all(out.as_bytes())?;
+        o.commit()?;
+    }
+    if !args.scenario.quiet {
+        let (v0, v1) = sc.speed.range();
+        eprintln!(
+            "run: {} s at {v0}-{v1} m/s, adhesion default '{}', irregularity x{} (seed {}); simulate + estimate {:.2} s ({:.0}x real time)",
+            sc.duration_s,
+            sc.adhesion.names[0],
+            sc.irregularity_scale,
+            sc.seed,
+            elapsed,
+            sc.duration_s / elapsed.max(1e-9)
+        );
+        for (i, first) in summary.first_flange_contact.iter().enumerate() {
+            if let Some((t, x)) = first {
+                eprintln!("flange contact: wheelset {} first at t = {t:.2} s, {x:.0} m", i + 1);
+            }
+        }
+    }
+    println!("estimator scores after {} s (R² = 1 − SSE/SST against the simulated truth):", args.score_settle);
+    println!("{:<18} {:>8} {:>12} {:>12}", "channel", "R²", "rms true", "rms error");
+    for k in 0..8 {
+        let unit = if k < 4 { "N" } else { "N·m" };
+        println!(
+            "{:<18} {:>8.3} {:>10.0} {unit:<3} {:>8.0} {unit}",
+            names[k],
+            acc[k].value(),
+            (sq_true[k] / n).sqrt(),
+            (sq_err[k] / n).sqrt()
+        );
+    }
+    Ok(())
+}
