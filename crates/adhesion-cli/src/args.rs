@@ -92,18 +92,7 @@ pub fn float_in(
     hi: f64,
     unit: &'static str,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone {
-    move |s: &str| {
-        let v: f64 = s
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}' is not a number"))?;
-        if !v.is_finite() || v < lo || v > hi {
-            return Err(format!(
-                "{v} {unit} is outside the accepted range [{lo}, {hi}] {unit}"
-            ));
-        }
-        Ok(v)
-    }
+    float_range(lo, hi, false, unit)
 }
 
 /// A finite float > `lo` and ≤ `hi`.
@@ -112,14 +101,26 @@ pub fn float_above(
     hi: f64,
     unit: &'static str,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    float_range(lo, hi, true, unit)
+}
+
+/// A finite float in `[lo, hi]`, or `(lo, hi]` when `open_low`; the error names the range.
+fn float_range(
+    lo: f64,
+    hi: f64,
+    open_low: bool,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone {
     move |s: &str| {
         let v: f64 = s
             .trim()
             .parse()
             .map_err(|_| format!("'{s}' is not a number"))?;
-        if !v.is_finite() || v <= lo || v > hi {
+        let low_ok = if open_low { v > lo } else { v >= lo };
+        if !v.is_finite() || !low_ok || v > hi {
+            let open = if open_low { '(' } else { '[' };
             return Err(format!(
-                "{v} {unit} is outside the accepted range ({lo}, {hi}] {unit}"
+                "{v} {unit} is outside the accepted range {open}{lo}, {hi}] {unit}"
             ));
         }
         Ok(v)

@@ -222,14 +222,9 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     let mut row = vec![0.0; wanted.len()];
     let mut first: Vec<BufferedRow> = Vec::with_capacity(2);
     let extra = |r: &ColumnReader, idx: &[usize]| -> Result<Vec<f64>> {
-        idx.iter()
-            .map(|&i| {
-                let t = r.text(i);
-                t.parse::<f64>().with_context(|| {
-                    format!("{name}: column '{}': '{t}' is not a number", r.headers()[i])
-                })
-            })
-            .collect()
+        let mut v = vec![0.0; idx.len()];
+        r.numbers_at(idx, &mut v)?;
+        Ok(v)
     };
     while first.len() < 2 {
         match reader.next_row(&mut row)? {
@@ -328,26 +323,10 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     let mut passv = vec![0.0; pass_idx.len()];
     let mut truthv = vec![0.0; 8];
     while let Some(line) = reader.next_row(&mut row)? {
-        for (slot, &i) in passv.iter_mut().zip(&pass_idx) {
-            let t = reader.text(i);
-            *slot = t.parse().with_context(|| {
-                format!(
-                    "{name}: line {line}, column '{}': '{t}' is not a number",
-                    reader.headers()[i]
-                )
-            })?;
-        }
+        reader.numbers_at(&pass_idx, &mut passv)?;
         let truth = match &truth_idx {
             Some(ix) => {
-                for (slot, &i) in truthv.iter_mut().zip(ix) {
-                    let t = reader.text(i);
-                    *slot = t.parse().with_context(|| {
-                        format!(
-                            "{name}: line {line}, column '{}': '{t}' is not a number",
-                            reader.headers()[i]
-                        )
-                    })?;
-                }
+                reader.numbers_at(ix, &mut truthv)?;
                 Some(truthv.as_slice())
             }
             None => None,

@@ -99,12 +99,21 @@ pub fn run(args: &RunArgs) -> Result<()> {
         );
         for (i, first) in summary.first_flange_contact.iter().enumerate() {
             if let Some((t, x)) = first {
-                eprintln!("flange contact: wheelset {} first at t = {t:.2} s, {x:.0} m", i + 1);
+                eprintln!(
+                    "flange contact: wheelset {} first at t = {t:.2} s, {x:.0} m",
+                    i + 1
+                );
             }
         }
     }
-    println!("estimator scores after {} s (R² = 1 − SSE/SST against the simulated truth):", args.score_settle);
-    println!("{:<18} {:>8} {:>12} {:>12}", "channel", "R²", "rms true", "rms error");
+    println!(
+        "estimator scores after {} s (R² = 1 − SSE/SST against the simulated truth):",
+        args.score_settle
+    );
+    println!(
+        "{:<18} {:>8} {:>12} {:>12}",
+        "channel", "R²", "rms true", "rms error"
+    );
     for k in 0..8 {
         let unit = if k < 4 { "N" } else { "N·m" };
         println!(

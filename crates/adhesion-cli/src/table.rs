@@ -150,6 +150,23 @@ impl ColumnReader {
         Ok(Some(line))
     }
 
+    /// Parses the current row's cells at file-column indices `idx` into `out` (e.g. optional
+    /// columns found with [`ColumnReader::position`]); errors name the line and column.
+    pub fn numbers_at(&self, idx: &[usize], out: &mut [f64]) -> Result<()> {
+        let line = self.record.position().map_or(0, |p| p.line());
+        for (slot, &i) in out.iter_mut().zip(idx) {
+            let t = self.text(i);
+            *slot = t.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{}: line {line}, column '{}': '{t}' is not a number",
+                    self.name,
+                    self.headers[i]
+                )
+            })?;
+        }
+        Ok(())
+    }
+
     /// The raw text of a column in the current row (e.g. a condition label).
     pub fn text(&self, column: usize) -> &str {
         self.record.get(column).unwrap_or("")
