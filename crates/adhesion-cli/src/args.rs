@@ -47,6 +47,18 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Run(crate::run::RunArgs),
 
+    /// Run the pipeline over a grid (conditions × irregularity scales × speeds × seeds) in
+    /// parallel; one summary row per case, flushed in case order; --resume, --shard K/N.
+    ///
+    /// Columns: case, condition, irregularity_scale, speed_mps, seed, duration_s, status
+    /// (ok or the error), r2_ws{1..4}_force_lat, r2_ws{1..4}_torque_yaw, flange_samples,
+    /// run_time_s (the only column that depends on the machine). Exit status: the number
+    /// of failed cases (capped at 100).
+    Sweep(crate::sweep::SweepArgs),
+
+    /// Join the summary files of a sharded sweep into one, in case order.
+    Merge(crate::sweep::MergeArgs),
+
     /// Signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns.
     Analyze(crate::analyze::AnalyzeArgs),
 }

@@ -13,6 +13,7 @@ mod estimate;
 mod output;
 mod run;
 mod simulate;
+mod sweep;
 mod table;
 
 use clap::Parser;
@@ -25,6 +26,15 @@ fn main() -> ExitCode {
         args::Command::Simulate(a) => simulate::run(&a),
         args::Command::Estimate(a) => estimate::run(&a),
         args::Command::Run(a) => run::run(&a),
+        args::Command::Merge(a) => sweep::merge(&a),
+        args::Command::Sweep(a) => match sweep::run(&a) {
+            Ok(0) => Ok(()),
+            Ok(failed) => {
+                eprintln!("error: {failed} case(s) failed (see the status column)");
+                return ExitCode::from(failed.min(100) as u8);
+            }
+            Err(e) => Err(e),
+        },
         args::Command::Analyze(a) => analyze::run(&a),
     };
     match result {

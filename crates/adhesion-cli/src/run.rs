@@ -31,27 +31,36 @@ pub struct RunArgs {
     pub scores: Option<std::path::PathBuf>,
 }
 
-/// Runs the command.
-pub fn run(args: &RunArgs) -> Result<()> {
-    let resolved = resolve(&args.scenario)?;
-    let sc = &resolved.scenario;
-    let sim = Simulation::new(sc).context("simulation")?;
-    let dt = 1.0 / sc.sample_rate_hz;
-    let gains = Arc::new(build_gains(
-        args.scenario.vehicle.as_ref(),
-        args.tuning.as_ref(),
-        dt,
-    )?);
+/// The estimator's scores on one simulated run.
+pub struct Scores {
+    /// R² accumulators per channel (F1..F4, M1..M4).
+    pub r2: [R2Acc; 8],
+    /// Σ truth² per channel.
+    pub sq_true: [f64; 8],
+    /// Σ error² per channel.
+    pub sq_err: [f64; 8],
+    /// Samples scored.
+    pub n: f64,
+    /// The simulation's statistics.
+    pub summary: vehicle_dynamics::SimulationSummary,
+}
+
+/// Simulates `sim`, estimates from its sensor readings alone (sample by sample, nothing
+/// stored) and scores the estimates after `settle_s`.
+pub fn score(
+    sim: &Simulation<'_>,
+    gains: Arc<estimator::EstimatorGains>,
+    settle_s: f64,
+) -> Result<Scores> {
     let mut est = Estimator::new(gains);
     let mut acc = [R2Acc::default(); 8];
     let mut sq_true = [0.0; 8];
     let mut sq_err = [0.0; 8];
     let mut n = 0.0;
-    let started = std::time::Instant::now();
     let summary = sim.run(|s| {
         // Only the sensor readings reach the estimator.
         let e = est.update(&s.sensors.values());
-        if s.time_s >= args.score_settle {
+        if s.time_s >= settle_s {
             let truth: [f64; 8] = std::array::from_fn(|k| {
                 if k < 4 {
                     s.truth.force_lat_n[k]
@@ -68,6 +77,30 @@ pub fn run(args: &RunArgs) -> Result<()> {
         }
         ControlFlow::Continue(())
     })?;
+    Ok(Scores {
+        r2: acc,
+        sq_true,
+        sq_err,
+        n,
+        summary,
+    })
+}
+
+/// Runs the command.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let resolved = resolve(&args.scenario)?;
+    let sc = &resolved.scenario;
+    let sim = Simulation::new(sc).context("simulation")?;
+    let dt = 1.0 / sc.sample_rate_hz;
+    let gains = Arc::new(build_gains(
+        args.scenario.vehicle.as_ref(),
+        args.tuning.as_ref(),
+        dt,
+    )?);
+    let started = std::time::Instant::now();
+    let scores = score(&sim, gains, args.score_settle)?;
+    let summary = &scores.summary;
+    let (acc, sq_true, sq_err, n) = (scores.r2, scores.sq_true, scores.sq_err, scores.n);
     let elapsed = started.elapsed().as_secs_f64();
     let names = channel_names();
     let mut out = String::new();

@@ -1,0 +1,392 @@
+//! `adhesion-cli sweep` and `merge`: the whole pipeline over a grid of cases, in parallel,
+//! with nothing lost.
+//!
+//! * Cases are the grid conditions × irregularity scales × speeds × seeds, enumerated in
+//!   that nesting order (seed fastest); case k's result depends only on its inputs (never
+//!   on the thread count or order).
+//! * Rows are written in case order as soon as every earlier case has finished (a reorder
+//!   buffer), and flushed, so an interrupted sweep leaves a valid prefix; `--resume`
+//!   drops a truncated last line, checks the prefix, and runs only the rest.
+//! * A failing case records its error in its row (`status`) and the sweep goes on; the
+//!   exit status is the number of failed cases (capped at 100).
+//! * `--shard K/N` runs the cases with index ≡ K − 1 (mod N); `merge` joins shard files
+//!   back into case order.
+
+use crate::estimate::{build_gains, channel_names};
+use crate::run::score;
+use crate::simulate::resolve_file;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use estimator::EstimatorGains;
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::fs::OpenOptions;
+use std::io::{BufRead, BufReader, Write};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use vehicle_dynamics::{ScenarioFile, Simulation};
+
+/// Arguments of `sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// Adhesion conditions (comma separated).
+    #[arg(long, value_delimiter = ',', default_value = "dry,wet,low,very-low")]
+    pub conditions: Vec<String>,
+    /// Irregularity scale factors (comma separated), each 0–10.
+    #[arg(long, value_delimiter = ',', default_value = "0.5,1,2")]
+    pub irregularity_scales: Vec<f64>,
+    /// Speeds [m/s] (comma separated), each 2–100.
+    #[arg(long, value_delimiter = ',', default_value = "20,30,50")]
+    pub speeds: Vec<f64>,
+    /// Seeds: a list (1,2,5) or an inclusive range (1..8).
+    #[arg(long, default_value = "1..4", value_parser = parse_seeds)]
+    pub seeds: SeedList,
+    /// Duration of each case [s], (0, 3600].
+    #[arg(long, default_value = "30", value_parser = crate::args::float_above(0.0, 3600.0, "s"))]
+    pub duration: f64,
+    /// Settling time excluded from the scores [s].
+    #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    pub score_settle: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub jobs: Option<u16>,
+    /// Run only shard K of N (K/N, 1-based): cases with index ≡ K − 1 (mod N).
+    #[arg(long, value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    /// Continue an interrupted sweep: keep the rows already in --output, run the rest.
+    #[arg(long)]
+    pub resume: bool,
+    /// Summary CSV (one row per case, written and flushed as cases finish, in case order).
+    #[arg(long, short)]
+    pub output: PathBuf,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Seeds of a sweep.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SeedList(pub Vec<u64>);
+
+fn parse_seeds(s: &str) -> Result<SeedList, String> {
+    if let Some((a, b)) = s.split_once("..") {
+        let a: u64 = a
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': range start is not an integer"))?;
+        let b: u64 = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': range end is not an integer"))?;
+        if b < a || b - a >= 100_000 {
+            return Err(format!("'{s}': need start ≤ end and at most 100000 seeds"));
+        }
+        return Ok(SeedList((a..=b).collect()));
+    }
+    s.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("'{x}' is not a seed (non-negative integer)"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(SeedList)
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 2/8"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': K is not an integer"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': N is not an integer"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("'{s}': need 1 ≤ K ≤ N"));
+    }
+    Ok((k, n))
+}
+
+/// One case of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Index in the full grid.
+    pub index: usize,
+    /// Adhesion condition.
+    pub condition: String,
+    /// Irregularity scale.
+    pub scale: f64,
+    /// Speed [m/s].
+    pub speed_mps: f64,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// The grid, in case order.
+pub fn cases(a: &SweepArgs) -> Vec<Case> {
+    let mut out = Vec::new();
+    for c in &a.conditions {
+        for &s in &a.irregularity_scales {
+            for &v in &a.speeds {
+                for &seed in &a.seeds.0 {
+                    out.push(Case {
+                        index: out.len(),
+                        condition: c.trim().to_string(),
+                        scale: s,
+                        speed_mps: v,
+                        seed,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The summary header.
+pub fn header() -> String {
+    let mut h = vec![
+        "case".to_string(),
+        "condition".into(),
+        "irregularity_scale".into(),
+        "speed_mps".into(),
+        "seed".into(),
+        "duration_s".into(),
+        "status".into(),
+    ];
+    h.extend(channel_names().iter().map(|c| format!("r2_{c}")));
+    h.push("flange_samples".into());
+    h.push("run_time_s".into());
+    h.join(",")
+}
+
+fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>) -> String {
+    let started = std::time::Instant::now();
+    let result = (|| -> Result<String> {
+        let mut f = ScenarioFile {
+            duration_s: a.duration,
+            seed: case.seed,
+            ..ScenarioFile::default()
+        };
+        f.speed.constant_mps = Some(case.speed_mps);
+        f.adhesion.default = case.condition.clone();
+        f.irregularity.scale = case.scale;
+        let resolved = resolve_file(f)?;
+        let sim = Simulation::new(&resolved.scenario).context("simulation")?;
+        let s = score(&sim, gains.clone(), a.score_settle)?;
+        let mut cells: Vec<String> = s.r2.iter().map(|r| format!("{}", r.value())).collect();
+        cells.push(s.summary.flange_samples.iter().sum::<usize>().to_string());
+        Ok(cells.join(","))
+    })();
+    let (status, rest) = match result {
+        Ok(r) => ("ok".to_string(), r),
+        Err(e) => {
+            let msg = format!("{e:#}").replace([',', '\n', '"'], ";");
+            (format!("error: {msg}"), [""; 9].join(","))
+        }
+    };
+    format!(
+        "{},{},{},{},{},{},{},{},{:.3}\n",
+        case.index,
+        case.condition,
+        case.scale,
+        case.speed_mps,
+        case.seed,
+        a.duration,
+        status,
+        rest,
+        started.elapsed().as_secs_f64()
+    )
+}
+
+/// Rows already complete in an interrupted output: their case indices, after truncating
+/// any partial last line.
+fn completed_rows(path: &PathBuf, expected: &[Case]) -> Result<usize> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("--resume: cannot read {}", path.display()))?;
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    let mut lines = complete.lines();
+    match lines.next() {
+        Some(h) if h == header() => {}
+        Some(_) => bail!(
+            "--resume: {} has another header; it is not this sweep's output",
+            path.display()
+        ),
+        None => bail!("--resume: {} is empty", path.display()),
+    }
+    let mut n = 0;
+    for (k, l) in lines.enumerate() {
+        let idx: usize = l
+            .split(',')
+            .next()
+            .and_then(|c| c.parse().ok())
+            .with_context(|| {
+                format!(
+                    "--resume: {}: line {} has no case index",
+                    path.display(),
+                    k + 2
+                )
+            })?;
+        if expected.get(k).map(|c| c.index) != Some(idx) {
+            bail!(
+                "--resume: {}: line {} is case {idx}, expected case {:?}; the grid or shard differs from the interrupted sweep",
+                path.display(),
+                k + 2,
+                expected.get(k).map(|c| c.index)
+            );
+        }
+        n += 1;
+    }
+    // Drop a truncated last line.
+    if complete.len() != text.len() {
+        std::fs::write(path, complete)
+            .with_context(|| format!("--resume: cannot rewrite {}", path.display()))?;
+    }
+    Ok(n)
+}
+
+/// Runs the command; returns the number of failed cases.
+pub fn run(a: &SweepArgs) -> Result<usize> {
+    for &s in &a.irregularity_scales {
+        if !(0.0..=10.0).contains(&s) {
+            bail!("--irregularity-scales: {s} is outside the accepted range [0, 10]");
+        }
+    }
+    let all = cases(a);
+    let mine: Vec<Case> = match a.shard {
+        Some((k, n)) => all.into_iter().filter(|c| c.index % n == k - 1).collect(),
+        None => all,
+    };
+    let done = if a.resume && a.output.exists() {
+        completed_rows(&a.output, &mine)?
+    } else {
+        0
+    };
+    let todo = &mine[done..];
+    let gains = Arc::new(build_gains(None, None, 1.0 / 200.0)?);
+    let file = if done > 0 {
+        OpenOptions::new().append(true).open(&a.output)
+    } else {
+        std::fs::File::create(&a.output)
+    }
+    .with_context(|| format!("cannot write {}", a.output.display()))?;
+    let writer = Mutex::new((
+        std::io::BufWriter::new(file),
+        BTreeMap::<usize, String>::new(),
+        0usize,
+    ));
+    {
+        let mut g = writer
+            .lock()
+            .map_err(|_| anyhow::anyhow!("writer poisoned"))?;
+        if done == 0 {
+            writeln!(g.0, "{}", header())?;
+            g.0.flush()?;
+        }
+    }
+    let bar = if a.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::hidden()
+    } else {
+        let b = indicatif::ProgressBar::new(todo.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} cases  {per_sec}  ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.map_or(0, usize::from))
+        .build()
+        .context("thread pool")?;
+    let failed = std::sync::atomic::AtomicUsize::new(0);
+    let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    pool.install(|| {
+        todo.par_iter().enumerate().for_each(|(pos, case)| {
+            let row = run_case(case, a, &gains);
+            if row
+                .split(',')
+                .nth(6)
+                .is_some_and(|s| s.starts_with("error"))
+            {
+                failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            if let Ok(mut g) = writer.lock() {
+                let (w, pending, next) = &mut *g;
+                pending.insert(pos, row);
+                while let Some(r) = pending.remove(next) {
+                    if let Err(e) = w.write_all(r.as_bytes()).and_then(|()| w.flush())
+                        && let Ok(mut slot) = io_error.lock()
+                    {
+                        slot.get_or_insert(e);
+                    }
+                    *next += 1;
+                }
+            }
+            bar.inc(1);
+        });
+    });
+    bar.finish_and_clear();
+    if let Some(e) = io_error.into_inner().ok().flatten() {
+        return Err(e).with_context(|| format!("cannot write {}", a.output.display()));
+    }
+    let failed = failed.into_inner();
+    if !a.quiet {
+        eprintln!(
+            "sweep: {} cases run ({} kept from before), {failed} failed -> {}",
+            todo.len(),
+            done,
+            a.output.display()
+        );
+    }
+    Ok(failed)
+}
+
+/// Arguments of `merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// Shard summary files of one sweep.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Merged summary CSV, in case order (written atomically).
+    #[arg(long, short)]
+    pub output: String,
+}
+
+/// Joins shard files: same header, no case twice, rows sorted by case index.
+pub fn merge(a: &MergeArgs) -> Result<()> {
+    let mut rows: BTreeMap<usize, String> = BTreeMap::new();
+    for p in &a.inputs {
+        let f = std::fs::File::open(p).with_context(|| format!("cannot open {}", p.display()))?;
+        let mut lines = BufReader::new(f).lines();
+        let h = lines.next().transpose()?.unwrap_or_default();
+        if h != header() {
+            bail!("{}: not a sweep summary (header differs)", p.display());
+        }
+        for (k, l) in lines.enumerate() {
+            let l = l?;
+            let idx: usize = l
+                .split(',')
+                .next()
+                .and_then(|c| c.parse().ok())
+                .with_context(|| format!("{}: line {} has no case index", p.display(), k + 2))?;
+            if rows.insert(idx, l).is_some() {
+                bail!("{}: case {idx} appears in more than one input", p.display());
+            }
+        }
+    }
+    let mut out = crate::output::Output::open(&crate::output::OutputTarget::parse(&a.output))?;
+    writeln!(out, "{}", header())?;
+    for r in rows.values() {
+        writeln!(out, "{r}")?;
+    }
+    out.commit()
+}
