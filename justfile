@@ -106,3 +106,11 @@ fig8: (_step "0.5") (_step "1") (_step "2")
 
 # Every figure that exists so far.
 figures: fig-creep fig1 fig2 fig4 fig5-6 fig7 fig8
+
+# A small sweep (4 conditions x 3 irregularity scales x 3 speeds x 2 seeds, 30 s each)
+# and a plot of the estimator's R² over speed (the fused accuracy joins when classify exists).
+sweep-demo:
+    mkdir -p {{out}}
+    {{cli}} sweep --conditions dry,wet,low,very-low --irregularity-scales 0.5,1,2 --speeds 20,30,50 \
+        --seeds 1..2 --duration 30 --output {{out}}/sweep-demo.csv
+    {{fig}} render docs/figures/specs/sweep-demo.toml
