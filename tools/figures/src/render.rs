@@ -341,7 +341,13 @@ where
     let inside: Vec<(f64, f64)> = series
         .points
         .iter()
-        .map(|&(x, y)| if x >= xr.start && x <= xr.end { (x, y) } else { (x, f64::NAN) })
+        .map(|&(x, y)| {
+            if x >= xr.start && x <= xr.end {
+                (x, y)
+            } else {
+                (x, f64::NAN)
+            }
+        })
         .collect();
     let segments = finite_segments(&inside);
     for (k, segment) in segments.iter().enumerate() {
