@@ -7,7 +7,10 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use estimator::{Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout};
+use estimator::{
+    Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
+    ScheduledGains, SensorLayout, SpeedSchedule,
+};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use vehicle_dynamics::Vehicle;
@@ -28,6 +31,12 @@ fn bench(c: &mut Criterion) {
     g.bench_function("design_care_dare", |b| {
         b.iter(|| EstimatorGains::new(black_box(&vehicle), &tuning, &layout).expect("gains"))
     });
+    g.bench_function("scheduled_5_points", |b| {
+        let schedule = SpeedSchedule::bundled_default().expect("schedule");
+        b.iter(|| {
+            ScheduledGains::new(black_box(&vehicle), &tuning, &layout, &schedule).expect("gains")
+        })
+    });
     g.finish();
 
     let gains = Arc::new(EstimatorGains::new(&vehicle, &tuning, &layout).expect("gains"));
@@ -40,6 +49,24 @@ fn bench(c: &mut Criterion) {
             let mut acc = 0.0;
             for r in &data {
                 acc += est.update(black_box(r)).force_lat_n[0];
+            }
+            acc
+        })
+    });
+    let schedule = SpeedSchedule::bundled_default().expect("schedule");
+    let sched = Arc::new(
+        ScheduledGains::new(&vehicle, &tuning, &layout, &schedule).expect("scheduled gains"),
+    );
+    g.bench_function("scheduled_update_sweep", |b| {
+        // Speed sweeping 20 → 50 m/s over the 10 000 samples: 4 switches per pass.
+        let speeds: Vec<f64> = (0..data.len())
+            .map(|i| 20.0 + 30.0 * i as f64 / data.len() as f64)
+            .collect();
+        let mut est = ScheduledEstimator::new(sched.clone());
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (r, &v) in data.iter().zip(&speeds) {
+                acc += est.update_at_speed(black_box(r), v).force_lat_n[0];
             }
             acc
         })

@@ -7,12 +7,15 @@
 //! the bundled default with its sensor noise set to the simulated noise (the sensor model
 //! is known); the force prior is the same for every case. "filter" is the causal
 //! default filter (Kalman–Bucy, exact ZOH discretisation), "smoother" the fixed-lag
-//! smoother with a 0.3 s lag (60 samples).
+//! smoother with a 0.3 s lag (60 samples). "scheduled": the same two on the bundled
+//! speed schedule (`ScheduledEstimator::update_at_speed` with the run's speed; the
+//! smoother on `ScheduledGains::gains_for_speed`).
 use std::sync::Arc;
 
 use contact_model::AdhesionSet;
 use estimator::{
-    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout, r_squared,
+    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
+    ScheduledGains, SensorLayout, SpeedSchedule, r_squared,
 };
 use vehicle_dynamics::{Sample, Scenario, ScenarioFile, Simulation, Vehicle, VehicleParams};
 
@@ -53,15 +56,20 @@ fn fmt(r: &[f64; 8]) -> String {
 fn main() {
     let vehicle = Vehicle::mk3();
     println!(
-        "| condition | speed m/s | irregularity | noise | filter min R² (channel) | filter mean | smoother min R² (channel) | smoother mean |"
+        "| condition | speed m/s | irregularity | noise | filter min R² (channel) | filter mean | smoother min R² (channel) | smoother mean | scheduled filter min R² (channel) | sch. filter mean | scheduled smoother min R² (channel) | sch. smoother mean |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let schedule = SpeedSchedule::bundled_default().expect("bundled schedule");
     for noise in [1.0, 0.3, 0.1] {
         let mut tuning = EstimatorTuning::default();
         tuning.sensors.accel_noise_mps2 *= noise;
         tuning.sensors.gyro_noise_radps *= noise;
         let gains =
             Arc::new(EstimatorGains::new(&vehicle, &tuning, &SensorLayout::all()).expect("gains"));
+        let sched = Arc::new(
+            ScheduledGains::new(&vehicle, &tuning, &SensorLayout::all(), &schedule)
+                .expect("scheduled gains"),
+        );
         for cond in ["dry", "wet", "low", "very-low"] {
             for speed in [20.0, 30.0, 50.0] {
                 for scale in [0.5, 1.0, 2.0] {
@@ -76,7 +84,9 @@ fn main() {
                         Scenario::from_file(&f, VehicleParams::mk3(), AdhesionSet::presets(), None)
                             .expect("scenario");
                     let Ok((samples, _)) = Simulation::new(&sc).expect("sim").run_collect() else {
-                        println!("| {cond} | {speed} | {scale} | ×{noise} | diverged | | | |");
+                        println!(
+                            "| {cond} | {speed} | {scale} | ×{noise} | diverged | | | | | | | |"
+                        );
                         continue;
                     };
                     let rows: Vec<[f64; 14]> = samples.iter().map(|s| s.sensors.values()).collect();
@@ -84,10 +94,17 @@ fn main() {
                     let smooth = FixedLagSmoother::new(gains.clone(), 60)
                         .expect("smoother")
                         .smooth(&rows);
+                    let sfilt = ScheduledEstimator::new(sched.clone())
+                        .estimate_at_constant_speed(&rows, speed);
+                    let ssmooth = FixedLagSmoother::new(sched.gains_for_speed(speed).clone(), 60)
+                        .expect("smoother")
+                        .smooth(&rows);
                     println!(
-                        "| {cond} | {speed:.0} | {scale} | ×{noise} | {} | {} |",
+                        "| {cond} | {speed:.0} | {scale} | ×{noise} | {} | {} | {} | {} |",
                         fmt(&r2_all(&samples, &filt)),
-                        fmt(&r2_all(&samples, &smooth))
+                        fmt(&r2_all(&samples, &smooth)),
+                        fmt(&r2_all(&samples, &sfilt)),
+                        fmt(&r2_all(&samples, &ssmooth))
                     );
                 }
             }

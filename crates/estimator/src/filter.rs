@@ -369,6 +369,40 @@ impl Estimator {
         e
     }
 
+    /// Sets the current state (design-model states, physical units; the layout of
+    /// [`Estimator::state`]), e.g. to warm-start or to hand a state over between gains.
+    ///
+    /// # Errors
+    ///
+    /// [`EstimatorError::InvalidOption`] if `state` does not have
+    /// [`EstimatorGains::n_states`] entries or one is not finite.
+    pub fn set_state(&mut self, state: &[f64]) -> Result<(), EstimatorError> {
+        let n = self.gains.n;
+        if state.len() != n {
+            return Err(EstimatorError::InvalidOption {
+                name: "state length",
+                value: state.len() as f64,
+                expected: "the number of design-model states (EstimatorGains::n_states)",
+            });
+        }
+        if let Some(&bad) = state.iter().find(|v| !v.is_finite()) {
+            return Err(EstimatorError::InvalidOption {
+                name: "state",
+                value: bad,
+                expected: "finite values",
+            });
+        }
+        self.z[..n].copy_from_slice(state);
+        Ok(())
+    }
+
+    /// Continues on other gains of the same design-model structure (same states and
+    /// sensors), keeping the state (physical units) and the counters.
+    pub(crate) fn switch_gains(&mut self, gains: Arc<EstimatorGains>) {
+        debug_assert_eq!((gains.n, gains.m), (self.gains.n, self.gains.m));
+        self.gains = gains;
+    }
+
     /// The gains.
     #[must_use]
     pub fn gains(&self) -> &Arc<EstimatorGains> {

@@ -17,6 +17,10 @@
 //!   filter from the DARE, computed once), the per-sample [`Estimator`] (no allocation,
 //!   NaN policy: skip the update and keep predicting), the [`FixedLagSmoother`] for
 //!   offline use, and [`r_squared`].
+//! * [`schedule`]: speed scheduling — [`SpeedSchedule`] (TOML, design speed → force
+//!   prior), [`ScheduledGains`] (one [`EstimatorGains`] per design speed, computed once)
+//!   and [`ScheduledEstimator::update_at_speed`] (the filter of the nearest design speed,
+//!   state kept across switches).
 //! * [`dare`]: the filter-form discrete Riccati equation by structured doubling.
 //!
 //! * [`riccati`]: stabilising solution of the control-form CARE
@@ -55,8 +59,7 @@
 //! `vehicle_dynamics::sensor_column_names()` order.
 //!
 //! Not covered: cross-weighting terms (`S`/`N` in `xᵀNu`), descriptor systems, sensor
-//! bias states, gain scheduling with speed (the gains are for one tuning), multiple-model
-//! banks.
+//! bias states, scheduling with the irregularity level, multiple-model banks.
 //!
 //! # Example
 //!
@@ -140,6 +143,7 @@ pub mod error;
 pub mod expm;
 pub mod filter;
 pub mod riccati;
+pub mod schedule;
 pub mod tuning;
 mod validate;
 
@@ -154,4 +158,5 @@ pub use riccati::{
     CareOptions, CareProblem, CareSolution, CareStatistics, FilterCareProblem, FilterCareSolution,
     SignScaling, StateScaling, solve_care, solve_filter_care,
 };
+pub use schedule::{SchedulePoint, ScheduledEstimator, ScheduledGains, SpeedSchedule};
 pub use tuning::EstimatorTuning;

@@ -9,13 +9,19 @@
 //! F1, F3 in wet (0.60, 0.67). These shortfalls are written out below as `KNOWN_SHORTFALLS` (measured
 //! value and a regression floor); every other channel is held to the issue's target.
 //! `issue_targets_strict` (ignored) asserts the targets on every channel and fails today.
+//!
+//! The speed-scheduled estimator (`ScheduledEstimator` on the bundled schedule, here its
+//! 30 m/s design point) is held the same way: it reaches very low M1 with the causal
+//! filter (0.516) and wet F1 with the smoother (0.712), and misses dry/wet F1, F3 with the
+//! causal filter and dry F3 (0.695), wet F3 (0.635) with the smoother.
 #![allow(clippy::unwrap_used)]
 
 use std::sync::Arc;
 
 use contact_model::AdhesionSet;
 use estimator::{
-    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout, r_squared,
+    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
+    ScheduledGains, SensorLayout, SpeedSchedule, r_squared,
 };
 use vehicle_dynamics::{Sample, Scenario, ScenarioFile, Simulation, Vehicle, VehicleParams};
 
@@ -38,6 +44,13 @@ const KNOWN_SHORTFALLS: &[(&str, &str, usize, f64)] = &[
     ("wet", "smoother", 0, 0.55),    // measured 0.600
     ("wet", "smoother", 2, 0.61),    // measured 0.667
     ("very-low", "filter", 4, 0.19), // measured 0.246 (M1)
+    // The speed-scheduled estimator (bundled `speed_schedule.toml`, 30 m/s point):
+    ("dry", "scheduled filter", 0, 0.22),   // measured 0.274
+    ("dry", "scheduled filter", 2, 0.21),   // measured 0.269
+    ("dry", "scheduled smoother", 2, 0.64), // measured 0.695
+    ("wet", "scheduled filter", 0, 0.48),   // measured 0.530
+    ("wet", "scheduled filter", 2, 0.27),   // measured 0.324
+    ("wet", "scheduled smoother", 2, 0.58), // measured 0.635
 ];
 
 fn run(cond: &str) -> Vec<Sample> {
@@ -45,6 +58,7 @@ fn run(cond: &str) -> Vec<Sample> {
     f.adhesion.default = cond.to_string();
     f.duration_s = 20.0;
     f.seed = 1;
+    assert_eq!(f.speed.constant_mps, Some(30.0), "the runs are at 30 m/s");
     let sc = Scenario::from_file(&f, VehicleParams::mk3(), AdhesionSet::presets(), None).unwrap();
     Simulation::new(&sc).unwrap().run_collect().unwrap().0
 }
@@ -66,12 +80,25 @@ fn r2(samples: &[Sample], est: &[Estimate]) -> [f64; 8] {
     })
 }
 
-fn all_r2() -> Vec<(&'static str, f64, [f64; 8], [f64; 8])> {
+/// Per condition: (condition, target, filter, smoother, scheduled filter, scheduled
+/// smoother) R² of the 8 channels.
+type R2Row = (&'static str, f64, [f64; 8], [f64; 8], [f64; 8], [f64; 8]);
+
+fn all_r2() -> Vec<R2Row> {
     let gains = Arc::new(
         EstimatorGains::new(
             &Vehicle::mk3(),
             &EstimatorTuning::default(),
             &SensorLayout::all(),
+        )
+        .unwrap(),
+    );
+    let sched = Arc::new(
+        ScheduledGains::new(
+            &Vehicle::mk3(),
+            &EstimatorTuning::default(),
+            &SensorLayout::all(),
+            &SpeedSchedule::bundled_default().unwrap(),
         )
         .unwrap(),
     );
@@ -84,7 +111,20 @@ fn all_r2() -> Vec<(&'static str, f64, [f64; 8], [f64; 8])> {
             let smooth = FixedLagSmoother::new(gains.clone(), 60)
                 .unwrap()
                 .smooth(&rows);
-            (cond, target, r2(&samples, &filt), r2(&samples, &smooth))
+            // The scenario's default speed is 30 m/s (checked in `run`).
+            let sfilt =
+                ScheduledEstimator::new(sched.clone()).estimate_at_constant_speed(&rows, 30.0);
+            let ssmooth = FixedLagSmoother::new(sched.gains_for_speed(30.0).clone(), 60)
+                .unwrap()
+                .smooth(&rows);
+            (
+                cond,
+                target,
+                r2(&samples, &filt),
+                r2(&samples, &smooth),
+                r2(&samples, &sfilt),
+                r2(&samples, &ssmooth),
+            )
         })
         .collect()
 }
@@ -92,8 +132,13 @@ fn all_r2() -> Vec<(&'static str, f64, [f64; 8], [f64; 8])> {
 #[test]
 fn r2_acceptance_with_known_shortfalls() {
     let mut failures = Vec::new();
-    for (cond, target, filt, smooth) in all_r2() {
-        for (kind, vals) in [("filter", filt), ("smoother", smooth)] {
+    for (cond, target, filt, smooth, sfilt, ssmooth) in all_r2() {
+        for (kind, vals) in [
+            ("filter", filt),
+            ("smoother", smooth),
+            ("scheduled filter", sfilt),
+            ("scheduled smoother", ssmooth),
+        ] {
             eprintln!("{cond:>9} {kind:>8}: {vals:.3?}");
             for (ch, &v) in vals.iter().enumerate() {
                 let floor = KNOWN_SHORTFALLS
@@ -112,7 +157,7 @@ fn r2_acceptance_with_known_shortfalls() {
 #[test]
 #[ignore = "the issue's targets are not all reached yet (see KNOWN_SHORTFALLS)"]
 fn issue_targets_strict() {
-    for (cond, target, _filt, smooth) in all_r2() {
+    for (cond, target, _filt, smooth, _sfilt, _ssmooth) in all_r2() {
         for (ch, &v) in smooth.iter().enumerate() {
             assert!(
                 v >= target,

@@ -1,0 +1,354 @@
+//! Speed-scheduled estimator: gains precomputed for a grid of design speeds, chosen per
+//! sample by the speed the caller passes.
+//!
+//! # What is modelled
+//!
+//! The force prior (Gauss–Markov correlation time, force and torque rms per wheelset) is
+//! a function of speed: the track irregularity is a spatial process, so the bandwidth of
+//! the forces it excites grows with `V`, and their level changes with speed. A
+//! [`SpeedSchedule`] lists design points (speed → prior); [`ScheduledGains`] computes one
+//! [`EstimatorGains`] per point (same sensors, same sensor noise and sample rate, same
+//! design model structure); [`ScheduledEstimator::update_at_speed`] runs the filter
+//! of the design point nearest to the current speed.
+//!
+//! # Assumptions
+//!
+//! * Every design point has the same state vector (the force shapes of the base tuning),
+//!   and the filter state is kept in physical units, so switching between design points
+//!   keeps the state: no reset, no transient beyond the change of gain.
+//! * The speed is known (tachometer / GNSS); the schedule never uses the adhesion
+//!   condition, truth or the creep law. One schedule serves every adhesion condition.
+//!
+//! # Conventions
+//!
+//! Speeds in m/s, forces in N, torques in N·m, times in s. A non-finite or negative speed
+//! keeps the current design point.
+//!
+//! ## References
+//!
+//! * W. J. Rugh, J. S. Shamma, "Research on gain scheduling", Automatica 36 (2000)
+//!   1401–1425.
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+use vehicle_dynamics::Vehicle;
+
+use crate::design::{N_SENSORS, SensorLayout};
+use crate::error::EstimatorError;
+use crate::filter::{Estimate, Estimator, EstimatorGains};
+use crate::tuning::EstimatorTuning;
+
+/// The bundled speed schedule (`fixtures/estimator/speed_schedule.toml`).
+pub const DEFAULT_SCHEDULE_TOML: &str =
+    include_str!("../../../fixtures/estimator/speed_schedule.toml");
+
+/// One design point: the force prior used around `speed_mps`.
+///
+/// | Name | Unit | Range |
+/// |---|---|---|
+/// | `speed_mps` | m/s | [2, 100] |
+/// | `correlation_time_s` | s | [1e-3, 10] |
+/// | `force_rms_n` | N, wheelsets 1–4 | (0, 1e6] |
+/// | `torque_rms_nm` | N·m, wheelsets 1–4 | (0, 1e7] |
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct SchedulePoint {
+    /// Design speed \[m/s\].
+    pub speed_mps: f64,
+    /// Gauss–Markov correlation time of forces and torques \[s\].
+    pub correlation_time_s: f64,
+    /// Stationary rms of the lateral-force prior, wheelsets 1–4 \[N\].
+    pub force_rms_n: [f64; 4],
+    /// Stationary rms of the yaw-torque prior, wheelsets 1–4 \[N·m\].
+    pub torque_rms_nm: [f64; 4],
+}
+
+impl SchedulePoint {
+    /// A design point from its fields.
+    #[must_use]
+    pub fn new(
+        speed_mps: f64,
+        correlation_time_s: f64,
+        force_rms_n: [f64; 4],
+        torque_rms_nm: [f64; 4],
+    ) -> Self {
+        Self {
+            speed_mps,
+            correlation_time_s,
+            force_rms_n,
+            torque_rms_nm,
+        }
+    }
+}
+
+/// A speed schedule: design points in strictly increasing speed (at least one).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[non_exhaustive]
+pub struct SpeedSchedule {
+    /// The design points, strictly increasing in `speed_mps`.
+    pub point: Vec<SchedulePoint>,
+}
+
+impl SpeedSchedule {
+    /// A schedule from its points (checked).
+    ///
+    /// # Errors
+    ///
+    /// [`EstimatorError::InvalidTuning`] as [`SpeedSchedule::check`].
+    pub fn new(points: Vec<SchedulePoint>) -> Result<Self, EstimatorError> {
+        let s = Self { point: points };
+        s.check()?;
+        Ok(s)
+    }
+
+    /// Parses and validates a schedule TOML document (`[[point]]` tables; unknown keys
+    /// rejected).
+    ///
+    /// # Errors
+    ///
+    /// [`EstimatorError::TuningToml`] for syntax, unknown keys or wrong types;
+    /// [`EstimatorError::InvalidTuning`] for a value outside its range or speeds out of
+    /// order.
+    pub fn from_toml_str(text: &str) -> Result<Self, EstimatorError> {
+        let s: Self = toml::from_str(text).map_err(|e| EstimatorError::TuningToml {
+            message: e.to_string(),
+        })?;
+        s.check()?;
+        Ok(s)
+    }
+
+    /// The bundled schedule, parsed.
+    ///
+    /// # Errors
+    ///
+    /// Only if the bundled file were invalid (a test checks that it is not).
+    pub fn bundled_default() -> Result<Self, EstimatorError> {
+        Self::from_toml_str(DEFAULT_SCHEDULE_TOML)
+    }
+
+    /// Validates every point (ranges of the table on [`SchedulePoint`]) and the order.
+    ///
+    /// # Errors
+    ///
+    /// [`EstimatorError::InvalidTuning`] naming the field, the value and the range.
+    pub fn check(&self) -> Result<(), EstimatorError> {
+        if self.point.is_empty() {
+            return Err(EstimatorError::InvalidTuning {
+                field: "point",
+                value: 0.0,
+                expected: "at least one design point",
+            });
+        }
+        let mut last = f64::NEG_INFINITY;
+        for p in &self.point {
+            let mut t = EstimatorTuning::default();
+            t.force_model.design_speed_mps = p.speed_mps;
+            t.force_model.correlation_time_s = p.correlation_time_s;
+            t.force_model.force_rms_n = p.force_rms_n;
+            t.force_model.torque_rms_nm = p.torque_rms_nm;
+            t.check().map_err(|e| match e {
+                EstimatorError::InvalidTuning {
+                    field,
+                    value,
+                    expected,
+                } => EstimatorError::InvalidTuning {
+                    field: field.strip_prefix("force_model.").unwrap_or(field),
+                    value,
+                    expected,
+                },
+                other => other,
+            })?;
+            if p.speed_mps <= last {
+                return Err(EstimatorError::InvalidTuning {
+                    field: "point.speed_mps",
+                    value: p.speed_mps,
+                    expected: "strictly increasing design speeds",
+                });
+            }
+            last = p.speed_mps;
+        }
+        Ok(())
+    }
+
+    /// `tuning` with the force prior of design point `k` (shapes, wavelength, damping and
+    /// the sensor part of `tuning` kept; the band-pass design speed set to the point's).
+    fn tuning_at(&self, tuning: &EstimatorTuning, k: usize) -> EstimatorTuning {
+        let p = &self.point[k];
+        let mut t = *tuning;
+        t.force_model.design_speed_mps = p.speed_mps;
+        t.force_model.correlation_time_s = p.correlation_time_s;
+        t.force_model.force_rms_n = p.force_rms_n;
+        t.force_model.torque_rms_nm = p.torque_rms_nm;
+        t
+    }
+}
+
+/// Gains for every design point of a schedule, computed once; shared by any number of
+/// [`ScheduledEstimator`]s.
+#[derive(Debug, Clone)]
+pub struct ScheduledGains {
+    speeds_mps: Vec<f64>,
+    gains: Vec<Arc<EstimatorGains>>,
+}
+
+impl ScheduledGains {
+    /// Computes the gains of every design point (`EstimatorGains::new` with the base
+    /// `tuning`'s sample rate, sensor noise and force shapes and the point's prior).
+    ///
+    /// # Errors
+    ///
+    /// Any error of [`SpeedSchedule::check`] or [`EstimatorGains::new`].
+    pub fn new(
+        vehicle: &Vehicle,
+        tuning: &EstimatorTuning,
+        layout: &SensorLayout,
+        schedule: &SpeedSchedule,
+    ) -> Result<Self, EstimatorError> {
+        schedule.check()?;
+        let gains = (0..schedule.point.len())
+            .map(|k| {
+                EstimatorGains::new(vehicle, &schedule.tuning_at(tuning, k), layout).map(Arc::new)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Self {
+            speeds_mps: schedule.point.iter().map(|p| p.speed_mps).collect(),
+            gains,
+        })
+    }
+
+    /// The design speeds \[m/s\], increasing.
+    #[must_use]
+    pub fn design_speeds_mps(&self) -> &[f64] {
+        &self.speeds_mps
+    }
+
+    /// Index of the design point nearest to `speed_mps` (`None` for a non-finite or
+    /// negative speed).
+    #[must_use]
+    pub fn index_for_speed(&self, speed_mps: f64) -> Option<usize> {
+        if !speed_mps.is_finite() || speed_mps < 0.0 {
+            return None;
+        }
+        let mut best = 0;
+        for (k, &s) in self.speeds_mps.iter().enumerate() {
+            if (s - speed_mps).abs() < (self.speeds_mps[best] - speed_mps).abs() {
+                best = k;
+            }
+        }
+        Some(best)
+    }
+
+    /// The gains of the design point nearest to `speed_mps` (the first point for a
+    /// non-finite or negative speed). Use them for a [`crate::FixedLagSmoother`] on a
+    /// constant-speed record.
+    #[must_use]
+    pub fn gains_for_speed(&self, speed_mps: f64) -> &Arc<EstimatorGains> {
+        &self.gains[self.index_for_speed(speed_mps).unwrap_or(0)]
+    }
+
+    /// The gains of every design point, in the order of [`Self::design_speeds_mps`].
+    #[must_use]
+    pub fn gains(&self) -> &[Arc<EstimatorGains>] {
+        &self.gains
+    }
+}
+
+/// The per-sample speed-scheduled filter. Cheap to create from shared gains.
+#[derive(Debug, Clone)]
+pub struct ScheduledEstimator {
+    gains: Arc<ScheduledGains>,
+    active: usize,
+    filter: Estimator,
+}
+
+impl ScheduledEstimator {
+    /// A filter at rest (zero state), on the first design point until a speed is given.
+    #[must_use]
+    pub fn new(gains: Arc<ScheduledGains>) -> Self {
+        let filter = Estimator::new(gains.gains[0].clone());
+        Self {
+            gains,
+            active: 0,
+            filter,
+        }
+    }
+
+    /// Processes one sample (14 sensors in CSV column order) at the current speed
+    /// `speed_mps` \[m/s\]: switches to the nearest design point (keeping the state), then
+    /// runs that filter's update. A non-finite or negative speed keeps the current design
+    /// point. No allocation.
+    pub fn update_at_speed(&mut self, sensors: &[f64; N_SENSORS], speed_mps: f64) -> Estimate {
+        if let Some(k) = self.gains.index_for_speed(speed_mps)
+            && k != self.active
+        {
+            self.filter.switch_gains(self.gains.gains[k].clone());
+            self.active = k;
+        }
+        self.filter.update(sensors)
+    }
+
+    /// Batch API: one estimate per row at the speed of the same index, written into `out`.
+    /// No allocation. Continues from the current state.
+    ///
+    /// # Errors
+    ///
+    /// [`EstimatorError::BatchLength`] if the lengths of `rows`, `speeds_mps` and `out`
+    /// differ.
+    pub fn estimate_at_speed_into(
+        &mut self,
+        rows: &[[f64; N_SENSORS]],
+        speeds_mps: &[f64],
+        out: &mut [Estimate],
+    ) -> Result<(), EstimatorError> {
+        if rows.len() != out.len() || speeds_mps.len() != rows.len() {
+            return Err(EstimatorError::BatchLength {
+                input_rows: rows.len(),
+                output_rows: if rows.len() == out.len() {
+                    speeds_mps.len()
+                } else {
+                    out.len()
+                },
+            });
+        }
+        for ((row, &v), o) in rows.iter().zip(speeds_mps).zip(out.iter_mut()) {
+            *o = self.update_at_speed(row, v);
+        }
+        Ok(())
+    }
+
+    /// Batch API at one constant speed, allocating the output.
+    pub fn estimate_at_constant_speed(
+        &mut self,
+        rows: &[[f64; N_SENSORS]],
+        speed_mps: f64,
+    ) -> Vec<Estimate> {
+        rows.iter()
+            .map(|r| self.update_at_speed(r, speed_mps))
+            .collect()
+    }
+
+    /// The design speed in use \[m/s\].
+    #[must_use]
+    pub fn active_design_speed_mps(&self) -> f64 {
+        self.gains.speeds_mps[self.active]
+    }
+
+    /// Back to the zero state (and zero counters), keeping the design point.
+    pub fn reset(&mut self) {
+        self.filter.reset();
+    }
+
+    /// Samples whose measurement update was skipped (a NaN/inf enabled sensor).
+    #[must_use]
+    pub fn skipped_updates(&self) -> u64 {
+        self.filter.skipped_updates()
+    }
+
+    /// The inner filter (current design point).
+    #[must_use]
+    pub fn filter(&self) -> &Estimator {
+        &self.filter
+    }
+}
