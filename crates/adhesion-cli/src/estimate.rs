@@ -15,7 +15,8 @@ use crate::table::ColumnReader;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use estimator::{
-    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, SensorLayout,
+    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
+    ScheduledGains, SensorLayout, SpeedSchedule,
 };
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -47,6 +48,11 @@ pub struct EstimateArgs {
     /// lag of 0.3 s lifts R² markedly (docs/estimator.md).
     #[arg(long, default_value = "0", value_parser = float_in(0.0, 10.0, "s"))]
     pub lag: f64,
+    /// Use gains scheduled by speed (the `speed_mps` column): the bundled schedule
+    /// (fixtures/estimator/speed_schedule.toml) or the given TOML. More robust across
+    /// 20-50 m/s, a little weaker on dry rail at 30 m/s (docs/estimator.md). Not with --lag.
+    #[arg(long, num_args = 0..=1, conflicts_with = "lag")]
+    pub schedule: Option<Option<PathBuf>>,
     /// Extra numeric input columns to copy to the output (comma separated), e.g. truth
     /// states for a later `analyze traction`. distance_m and speed_mps are always copied
     /// when present.
@@ -112,12 +118,12 @@ pub fn channel_names() -> [String; 8] {
     })
 }
 
-/// Loads the vehicle and the tuning and computes the gains for sample interval `dt`.
-pub fn build_gains(
+/// Loads the vehicle and the tuning (sample rate set from `dt`).
+pub fn load_design(
     vehicle: Option<&PathBuf>,
     tuning: Option<&PathBuf>,
     dt: f64,
-) -> Result<EstimatorGains> {
+) -> Result<(Vehicle, EstimatorTuning)> {
     let params = match vehicle {
         Some(p) => {
             let t = std::fs::read_to_string(p)
@@ -144,7 +150,66 @@ pub fn build_gains(
         );
     }
     tuning.sample_rate_hz = rate;
+    Ok((vehicle, tuning))
+}
+
+/// Loads the vehicle and the tuning and computes the gains for sample interval `dt`.
+pub fn build_gains(
+    vehicle: Option<&PathBuf>,
+    tuning: Option<&PathBuf>,
+    dt: f64,
+) -> Result<EstimatorGains> {
+    let (vehicle, tuning) = load_design(vehicle, tuning, dt)?;
     EstimatorGains::new(&vehicle, &tuning, &SensorLayout::default()).context("estimator gains")
+}
+
+/// The causal filter: one static design, or gains scheduled by speed.
+pub enum Filter {
+    /// One design (the bundled tuning's).
+    Plain(Estimator),
+    /// Gains switched to the nearest design speed of a schedule.
+    Scheduled(ScheduledEstimator),
+}
+
+impl Filter {
+    /// Builds the filter; `schedule` = None for the plain design, Some(None) for the
+    /// bundled speed schedule, Some(Some(file)) for a schedule TOML.
+    pub fn new(
+        vehicle: Option<&PathBuf>,
+        tuning: Option<&PathBuf>,
+        schedule: Option<Option<&PathBuf>>,
+        dt: f64,
+    ) -> Result<Self> {
+        match schedule {
+            None => Ok(Self::Plain(Estimator::new(Arc::new(build_gains(
+                vehicle, tuning, dt,
+            )?)))),
+            Some(file) => {
+                let (v, t) = load_design(vehicle, tuning, dt)?;
+                let sched = match file {
+                    Some(p) => {
+                        let text = std::fs::read_to_string(p).with_context(|| {
+                            format!("cannot read schedule file {}", p.display())
+                        })?;
+                        SpeedSchedule::from_toml_str(&text)
+                            .with_context(|| format!("in schedule file {}", p.display()))?
+                    }
+                    None => SpeedSchedule::bundled_default().context("bundled speed schedule")?,
+                };
+                let g = ScheduledGains::new(&v, &t, &SensorLayout::default(), &sched)
+                    .context("scheduled estimator gains")?;
+                Ok(Self::Scheduled(ScheduledEstimator::new(Arc::new(g))))
+            }
+        }
+    }
+
+    /// One sample at speed `speed_mps` (ignored by the plain design).
+    pub fn update(&mut self, sensors: &[f64; 14], speed_mps: f64) -> Estimate {
+        match self {
+            Self::Plain(e) => e.update(sensors),
+            Self::Scheduled(e) => e.update_at_speed(sensors, speed_mps),
+        }
+    }
 }
 
 /// A row read ahead: (line, wanted values, pass-through values, truth values).
@@ -259,7 +324,19 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     } else {
         None
     };
-    let mut est = Estimator::new(gains);
+    let mut est = match &args.schedule {
+        None => Filter::Plain(Estimator::new(gains)),
+        Some(file) => Filter::new(
+            args.vehicle.as_ref(),
+            args.tuning.as_ref(),
+            Some(file.as_ref()),
+            dt,
+        )?,
+    };
+    let speed_pos = pass.iter().position(|c| *c == "speed_mps");
+    if args.schedule.is_some() && speed_pos.is_none() {
+        bail!("{name}: --schedule needs a speed_mps column in the input");
+    }
     // Offline (smoother) mode keeps every row: (time, pass-through, truth, sensors).
     let mut stored: Vec<(f64, Vec<f64>, Option<Vec<f64>>)> = Vec::new();
     let mut stored_sensors: Vec<[f64; 14]> = Vec::new();
@@ -314,7 +391,8 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             stored_sensors.push(sensors);
             return Ok(());
         }
-        let e: Estimate = est.update(&sensors);
+        let speed = speed_pos.map_or(f64::NAN, |i| passv[i]);
+        let e: Estimate = est.update(&sensors, speed);
         emit(t, passv, truth, &e, &mut acc, &mut line_buf, out)
     };
     for (line, vals, p, t) in &first {

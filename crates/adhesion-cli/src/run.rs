@@ -3,15 +3,13 @@
 //! score the estimates against the truth. Classification and evaluation against the
 //! adhesion truth join this chain with the fusion layer (issue 6).
 
-use crate::estimate::{R2Acc, build_gains, channel_names};
+use crate::estimate::{Filter, R2Acc, channel_names};
 use crate::output::{Output, OutputTarget};
 use crate::simulate::{SimulateArgs, resolve};
 use anyhow::{Context, Result};
 use clap::Args;
-use estimator::Estimator;
 use std::io::Write as _;
 use std::ops::ControlFlow;
-use std::sync::Arc;
 use vehicle_dynamics::Simulation;
 
 /// Arguments of `run`: every `simulate` option, plus scoring options.
@@ -23,6 +21,9 @@ pub struct RunArgs {
     /// Estimator tuning TOML; default fixtures/estimator/default.toml.
     #[arg(long)]
     pub tuning: Option<std::path::PathBuf>,
+    /// Gains scheduled by speed: the bundled schedule or the given TOML (see `estimate`).
+    #[arg(long, num_args = 0..=1)]
+    pub schedule: Option<Option<std::path::PathBuf>>,
     /// Settling time excluded from the scores [s].
     #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub score_settle: f64,
@@ -47,19 +48,14 @@ pub struct Scores {
 
 /// Simulates `sim`, estimates from its sensor readings alone (sample by sample, nothing
 /// stored) and scores the estimates after `settle_s`.
-pub fn score(
-    sim: &Simulation<'_>,
-    gains: Arc<estimator::EstimatorGains>,
-    settle_s: f64,
-) -> Result<Scores> {
-    let mut est = Estimator::new(gains);
+pub fn score(sim: &Simulation<'_>, mut est: Filter, settle_s: f64) -> Result<Scores> {
     let mut acc = [R2Acc::default(); 8];
     let mut sq_true = [0.0; 8];
     let mut sq_err = [0.0; 8];
     let mut n = 0.0;
     let summary = sim.run(|s| {
         // Only the sensor readings reach the estimator.
-        let e = est.update(&s.sensors.values());
+        let e = est.update(&s.sensors.values(), s.speed_mps);
         if s.time_s >= settle_s {
             let truth: [f64; 8] = std::array::from_fn(|k| {
                 if k < 4 {
@@ -92,13 +88,14 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let sc = &resolved.scenario;
     let sim = Simulation::new(sc).context("simulation")?;
     let dt = 1.0 / sc.sample_rate_hz;
-    let gains = Arc::new(build_gains(
+    let filter = Filter::new(
         args.scenario.vehicle.as_ref(),
         args.tuning.as_ref(),
+        args.schedule.as_ref().map(Option::as_ref),
         dt,
-    )?);
+    )?;
     let started = std::time::Instant::now();
-    let scores = score(&sim, gains, args.score_settle)?;
+    let scores = score(&sim, filter, args.score_settle)?;
     let summary = &scores.summary;
     let (acc, sq_true, sq_err, n) = (scores.r2, scores.sq_true, scores.sq_err, scores.n);
     let elapsed = started.elapsed().as_secs_f64();
@@ -139,23 +136,28 @@ pub fn run(args: &RunArgs) -> Result<()> {
             }
         }
     }
-    println!(
+    // Through a locked handle with errors propagated (a closed pipe ends quietly in main).
+    let mut so = std::io::stdout().lock();
+    writeln!(
+        so,
         "estimator scores after {} s (R² = 1 − SSE/SST against the simulated truth):",
         args.score_settle
-    );
-    println!(
+    )?;
+    writeln!(
+        so,
         "{:<18} {:>8} {:>12} {:>12}",
         "channel", "R²", "rms true", "rms error"
-    );
+    )?;
     for k in 0..8 {
         let unit = if k < 4 { "N" } else { "N·m" };
-        println!(
+        writeln!(
+            so,
             "{:<18} {:>8.3} {:>10.0} {unit:<3} {:>8.0} {unit}",
             names[k],
             acc[k].value(),
             (sq_true[k] / n).sqrt(),
             (sq_err[k] / n).sqrt()
-        );
+        )?;
     }
     Ok(())
 }

@@ -12,12 +12,12 @@
 //! * `--shard K/N` runs the cases with index ≡ K − 1 (mod N); `merge` joins shard files
 //!   back into case order.
 
-use crate::estimate::{build_gains, channel_names};
+use crate::estimate::{Filter, build_gains, channel_names};
 use crate::run::score;
 use crate::simulate::resolve_file;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use estimator::EstimatorGains;
+use estimator::{Estimator, EstimatorGains};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fs::OpenOptions;
@@ -177,7 +177,11 @@ fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>) -> String {
         f.irregularity.scale = case.scale;
         let resolved = resolve_file(f)?;
         let sim = Simulation::new(&resolved.scenario).context("simulation")?;
-        let s = score(&sim, gains.clone(), a.score_settle)?;
+        let s = score(
+            &sim,
+            Filter::Plain(Estimator::new(gains.clone())),
+            a.score_settle,
+        )?;
         let mut cells: Vec<String> = s.r2.iter().map(|r| format!("{}", r.value())).collect();
         cells.push(s.summary.flange_samples.iter().sum::<usize>().to_string());
         Ok(cells.join(","))

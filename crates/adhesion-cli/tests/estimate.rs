@@ -256,3 +256,30 @@ fn offline_smoother_mode_improves_the_leading_wheelsets() {
         "smoothed {smoothed} vs causal {causal}"
     );
 }
+
+#[test]
+fn speed_scheduled_gains_run_and_need_the_speed_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = simulate(dir.path(), "v.csv", &["--speed", "45"]);
+    let out = estimate(&input, &["--schedule"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Same rows as the plain design, different (scheduled) numbers.
+    let plain = estimate(&input, &[]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).lines().count(),
+        String::from_utf8_lossy(&plain.stdout).lines().count()
+    );
+    assert_ne!(out.stdout, plain.stdout);
+    // Without speed_mps the schedule cannot be used.
+    let text = std::fs::read_to_string(&input).unwrap();
+    let no_speed = text.replace("speed_mps", "velocity");
+    let p = dir.path().join("ns.csv");
+    std::fs::write(&p, no_speed).unwrap();
+    let bad = estimate(&p, &["--schedule"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("speed_mps"));
+}
