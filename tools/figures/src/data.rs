@@ -241,20 +241,26 @@ fn load_panel(
             0.0,
         ),
     };
+    // The automatic y range covers the points inside the x range only (an explicit
+    // x_range narrower than the data must not let hidden points stretch the y axis); if
+    // none is inside, all points count.
+    let inside = |p: &&(f64, f64)| p.0 >= x_range.0 && p.0 <= x_range.1;
+    let any_inside = series.iter().any(|s| s.points.iter().any(|p| inside(&p)));
+    let ys = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(move |p| !any_inside || inside(p))
+            .map(|p| p.1)
+    };
     let y_range = match (panel.y_range, &y_categories) {
         (Some([a, b]), _) => (a, b),
         (None, Some(cats)) => {
             // Categories sit at 0..n-1; half a step of margin keeps the end ones visible.
-            let data = padded_extent(
-                series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
-                0.05,
-            );
+            let data = padded_extent(ys(), 0.05);
             (data.0.min(-0.5), data.1.max(cats.len() as f64 - 0.5))
         }
-        (None, None) => padded_extent(
-            series.iter().flat_map(|s| s.points.iter().map(|p| p.1)),
-            0.05,
-        ),
+        (None, None) => padded_extent(ys(), 0.05),
     };
     // Data such as [-1e308, 1e308] has no finite span; reject it rather than draw garbage.
     for (axis, (lo, hi)) in [("x", x_range), ("y", y_range)] {

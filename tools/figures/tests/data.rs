@@ -191,3 +191,17 @@ fn reference_values_match_python() {
         assert!((ys.sum::<f64>() - num(7)).abs() < 1e-9, "{}", s.label);
     }
 }
+
+#[test]
+fn automatic_y_range_ignores_points_outside_an_explicit_x_range() {
+    // y = 100 at t = 4 lies outside x_range [0, 2]: the y axis must fit 1..3 only
+    // (extent 1..3 padded by 5 % of the span 2 on each side).
+    let spec = "output = \"o\"\n[[panel]]\nx_range = [0.0, 2.0]\n[[panel.series]]\nfile = \"data.csv\"\nx = \"t_s\"\ny = \"f_n\"\n";
+    let (_d, data) = load("t_s,f_n\n0,1\n1,2\n2,3\n4,100\n", spec);
+    let p = &data.unwrap().panels[0];
+    assert!(
+        (p.y_range.0 - 0.9).abs() < 1e-12 && (p.y_range.1 - 3.1).abs() < 1e-12,
+        "{:?}",
+        p.y_range
+    );
+}
