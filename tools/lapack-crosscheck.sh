@@ -2,7 +2,8 @@
 # LAPACK cross-check of the estimator's CARE solver (cargo feature `lapack`).
 #
 # Installs Debian's libopenblas-dev if it is missing (runs `apt-get update` only when the
-# install fails without it), then runs `cargo test -p estimator --features lapack`.
+# install fails without it), then runs `cargo test -p estimator --features lapack --test
+# lapack_crosscheck` (the only test the feature gates; the rest ran without it).
 # If the library cannot be installed, prints "LAPACK cross-check SKIPPED: <reason>" and
 # exits 0. Test failures exit non-zero.
 #
@@ -43,5 +44,5 @@ if [ -z "${CARGO_TARGET_DIR:-}" ] && [ -z "${CI:-}" ]; then
     export CARGO_TARGET_DIR=/work/target-estimator-lapack
 fi
 
-echo "Running LAPACK cross-check: cargo test -p estimator --features lapack"
-exec cargo test -p estimator --features lapack
+echo "Running LAPACK cross-check: cargo test -p estimator --features lapack --test lapack_crosscheck"
+exec cargo test -p estimator --features lapack --test lapack_crosscheck
