@@ -272,10 +272,7 @@ pub fn solve_care(
     ] {
         validate::finite(mat, name)?;
     }
-    validate::symmetric(problem.q, "Q", options.symmetry_tolerance)?;
-    validate::symmetric(problem.r, "R", options.symmetry_tolerance)?;
-    let r_chol = Cholesky::new(validate::symmetrise(problem.r))
-        .ok_or(EstimatorError::NotPositiveDefinite { matrix: "R" })?;
+    let r_chol = check_weights(problem.q, problem.r, options.symmetry_tolerance)?;
     let spec = match &options.state_scaling {
         StateScaling::None => ScaleSpec::None,
         StateScaling::Diagonal(d) => ScaleSpec::Given(check_scale(d, n)?),
@@ -294,6 +291,19 @@ pub fn solve_care(
         gain: out.gain,
         statistics: out.statistics,
     })
+}
+
+/// Checks that `Q` and `R` are symmetric within `tolerance` and returns the Cholesky
+/// factor of (the symmetrised) `R`, which must be positive definite. Shared by both forms.
+fn check_weights(
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    tolerance: f64,
+) -> Result<Cholesky<f64, Dyn>, EstimatorError> {
+    validate::symmetric(q, "Q", tolerance)?;
+    validate::symmetric(r, "R", tolerance)?;
+    Cholesky::new(validate::symmetrise(r))
+        .ok_or(EstimatorError::NotPositiveDefinite { matrix: "R" })
 }
 
 /// Solves the filter-form CARE `AP + PAᵀ − PCᵀR⁻¹CP + GQGᵀ = 0` for its stabilising
@@ -323,10 +333,7 @@ pub fn solve_filter_care(
     ] {
         validate::finite(mat, name)?;
     }
-    validate::symmetric(problem.q, "Q", options.symmetry_tolerance)?;
-    validate::symmetric(problem.r, "R", options.symmetry_tolerance)?;
-    let r_chol = Cholesky::new(validate::symmetrise(problem.r))
-        .ok_or(EstimatorError::NotPositiveDefinite { matrix: "R" })?;
+    let r_chol = check_weights(problem.q, problem.r, options.symmetry_tolerance)?;
     // Filter state x = D x̃ gives P̃ = D⁻¹PD⁻¹: the dual control problem has scale D⁻¹.
     let spec = match &options.state_scaling {
         StateScaling::None => ScaleSpec::None,
