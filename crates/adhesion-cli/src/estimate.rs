@@ -105,6 +105,18 @@ impl R2Acc {
             1.0 - self.sse / sst
         }
     }
+    /// Samples pushed.
+    pub fn samples(&self) -> f64 {
+        self.n
+    }
+    /// rms of the truth.
+    pub fn rms_true(&self) -> f64 {
+        (self.sum_sq / self.n).sqrt()
+    }
+    /// rms of the error (truth − estimate).
+    pub fn rms_error(&self) -> f64 {
+        (self.sse / self.n).sqrt()
+    }
 }
 
 /// Channel names of the 8 estimates, in `Estimate::channels` order.
@@ -427,7 +439,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             let mut o = Output::open(&OutputTarget::File(p.clone()))?;
             writeln!(o, "channel,r2,samples")?;
             for (n, a) in names.iter().zip(&acc) {
-                writeln!(o, "{n},{},{}", a.value(), a.n)?;
+                writeln!(o, "{n},{},{}", a.value(), a.samples())?;
             }
             o.commit()?;
         }

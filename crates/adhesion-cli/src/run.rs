@@ -36,12 +36,6 @@ pub struct RunArgs {
 pub struct Scores {
     /// R² accumulators per channel (F1..F4, M1..M4).
     pub r2: [R2Acc; 8],
-    /// Σ truth² per channel.
-    pub sq_true: [f64; 8],
-    /// Σ error² per channel.
-    pub sq_err: [f64; 8],
-    /// Samples scored.
-    pub n: f64,
     /// The simulation's statistics.
     pub summary: vehicle_dynamics::SimulationSummary,
 }
@@ -50,9 +44,6 @@ pub struct Scores {
 /// stored) and scores the estimates after `settle_s`.
 pub fn score(sim: &Simulation<'_>, mut est: Filter, settle_s: f64) -> Result<Scores> {
     let mut acc = [R2Acc::default(); 8];
-    let mut sq_true = [0.0; 8];
-    let mut sq_err = [0.0; 8];
-    let mut n = 0.0;
     let summary = sim.run(|s| {
         // Only the sensor readings reach the estimator.
         let e = est.update(&s.sensors.values(), s.speed_mps);
@@ -66,20 +57,11 @@ pub fn score(sim: &Simulation<'_>, mut est: Filter, settle_s: f64) -> Result<Sco
             });
             for (k, (t, e)) in truth.iter().zip(e.channels()).enumerate() {
                 acc[k].push(*t, e);
-                sq_true[k] += t * t;
-                sq_err[k] += (t - e) * (t - e);
             }
-            n += 1.0;
         }
         ControlFlow::Continue(())
     })?;
-    Ok(Scores {
-        r2: acc,
-        sq_true,
-        sq_err,
-        n,
-        summary,
-    })
+    Ok(Scores { r2: acc, summary })
 }
 
 /// Runs the command.
@@ -97,7 +79,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let started = std::time::Instant::now();
     let scores = score(&sim, filter, args.score_settle)?;
     let summary = &scores.summary;
-    let (acc, sq_true, sq_err, n) = (scores.r2, scores.sq_true, scores.sq_err, scores.n);
+    let acc = scores.r2;
     let elapsed = started.elapsed().as_secs_f64();
     let names = channel_names();
     let mut out = String::new();
@@ -107,8 +89,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
             "{},{},{},{}\n",
             names[k],
             acc[k].value(),
-            (sq_true[k] / n).sqrt(),
-            (sq_err[k] / n).sqrt()
+            acc[k].rms_true(),
+            acc[k].rms_error()
         ));
     }
     if let Some(p) = &args.scores {
@@ -155,8 +137,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
             "{:<18} {:>8.3} {:>10.0} {unit:<3} {:>8.0} {unit}",
             names[k],
             acc[k].value(),
-            (sq_true[k] / n).sqrt(),
-            (sq_err[k] / n).sqrt()
+            acc[k].rms_true(),
+            acc[k].rms_error()
         )?;
     }
     Ok(())
