@@ -47,6 +47,19 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Run(crate::run::RunArgs),
 
+    /// Classify the adhesion condition sample by sample from a sensor CSV (the estimator
+    /// runs inside) or an estimates CSV: indicators (wavelet variance, normalised wavelet
+    /// variance, AR regressor eigenvalue, torque per unit alignment with track data) fused
+    /// by calibrated fuzzy rules into a condition and a confidence.
+    ///
+    /// Output columns: time_s, distance_m, speed_mps, condition, confidence, crisp_class,
+    /// the indicators and each method's class coordinate (docs/classify.md).
+    Classify(crate::classify::ClassifyArgs),
+
+    /// Fit the classifier's calibration (per-speed class centres, membership widths, rule
+    /// weights) on a training sweep of constant-adhesion simulations and write it as TOML.
+    Calibrate(crate::calibrate::CalibrateArgs),
+
     /// Run the pipeline over a grid (conditions × irregularity scales × speeds × seeds) in
     /// parallel; one summary row per case, flushed in case order; --resume, --shard K/N.
     ///

@@ -8,9 +8,12 @@
 
 mod analyze;
 mod args;
+mod calibrate;
+mod classify;
 mod creep_curve;
 mod estimate;
 mod output;
+mod pipeline;
 mod run;
 mod simulate;
 mod sweep;
@@ -26,6 +29,8 @@ fn main() -> ExitCode {
         args::Command::Simulate(a) => simulate::run(&a),
         args::Command::Estimate(a) => estimate::run(&a),
         args::Command::Run(a) => run::run(&a),
+        args::Command::Classify(a) => classify::run(&a),
+        args::Command::Calibrate(a) => calibrate::run(&a),
         args::Command::Merge(a) => sweep::merge(&a),
         args::Command::Sweep(a) => match sweep::run(&a) {
             Ok(0) => Ok(()),

@@ -68,7 +68,7 @@ pub struct SweepArgs {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SeedList(pub Vec<u64>);
 
-fn parse_seeds(s: &str) -> Result<SeedList, String> {
+pub fn parse_seeds(s: &str) -> Result<SeedList, String> {
     if let Some((a, b)) = s.split_once("..") {
         let a: u64 = a
             .trim()

@@ -132,4 +132,17 @@ pub enum FusionError {
         /// The window length in samples (rounded).
         samples: usize,
     },
+    /// A parameter is outside its accepted range.
+    #[error("parameter `{name}` = {value} is out of range (accepted: {expected})")]
+    InvalidParameter {
+        /// Parameter (field) name.
+        name: &'static str,
+        /// The value supplied.
+        value: f64,
+        /// The accepted range.
+        expected: String,
+    },
+    /// A calibration is inconsistent or incomplete.
+    #[error("calibration: {0}")]
+    InvalidCalibration(String),
 }

@@ -65,16 +65,22 @@
 //!   the independent reference for the fuzzy tests.
 
 pub mod bank;
+pub mod calibration;
+pub mod classifier;
 mod error;
 pub mod fuzzy;
 pub mod imm;
+pub mod indicators;
 mod linear;
 
 pub use bank::{BankParams, ModelBank};
+pub use calibration::{Calibration, FitSettings, Method, MethodCalibration, TrainingSample};
+pub use classifier::{Classification, Classifier};
 pub use error::FusionError;
 pub use fuzzy::{
     Antecedent, FuzzyOutput, FuzzySystem, LinguisticVariable, MembershipFunction, Rule, Term,
     Universe,
 };
 pub use imm::Imm;
+pub use indicators::{IndicatorBank, IndicatorParams, Indicators};
 pub use linear::LinearModel;

@@ -403,13 +403,33 @@ struct Biquad {
 
 impl Biquad {
     fn run(&self, x: &[f64], y: &mut [f64]) {
-        let (mut s1, mut s2) = (0.0, 0.0);
+        let mut st = IntegratorStream {
+            biquad: *self,
+            s1: 0.0,
+            s2: 0.0,
+        };
         for (xi, yi) in x.iter().zip(y.iter_mut()) {
-            let out = self.b[0] * xi + s1;
-            s1 = self.b[1] * xi - self.a[0] * out + s2;
-            s2 = self.b[2] * xi - self.a[1] * out;
-            *yi = out;
+            *yi = st.push(*xi);
         }
+    }
+}
+
+/// The streaming form of the band-limited integrator (transposed direct form II state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntegratorStream {
+    biquad: Biquad,
+    s1: f64,
+    s2: f64,
+}
+
+impl IntegratorStream {
+    /// Pushes `x[n]`, returns the integral `y[n]`.
+    pub fn push(&mut self, x: f64) -> f64 {
+        let b = &self.biquad;
+        let out = b.b[0] * x + self.s1;
+        self.s1 = b.b[1] * x - b.a[0] * out + self.s2;
+        self.s2 = b.b[2] * x - b.a[1] * out;
+        out
     }
 }
 
@@ -464,6 +484,16 @@ impl BandLimitedIntegrator {
     /// The corner frequency, Hz.
     pub fn corner_hz(&self) -> f64 {
         self.corner_hz
+    }
+
+    /// A sample-by-sample band-limited integrator (zero initial state) with the same
+    /// response as [`BandLimitedIntegrator::integrate_into`].
+    pub fn integrator_stream(&self) -> IntegratorStream {
+        IntegratorStream {
+            biquad: self.integrate,
+            s1: 0.0,
+            s2: 0.0,
+        }
     }
 
     /// Band-limited integral of `x` (e.g. m/s² → m/s, rad/s → rad).

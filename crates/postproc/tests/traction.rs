@@ -266,3 +266,19 @@ fn zero_regressor_window_is_a_typed_error() {
         })
     ));
 }
+
+/// The streaming integrator is the batch integrator sample by sample (same arithmetic).
+#[test]
+fn integrator_stream_equals_batch() {
+    use postproc::traction::{BandLimitedIntegrator, IntegratorParams};
+    let bl = BandLimitedIntegrator::new(&IntegratorParams::default(), 0.005).expect("design");
+    let x: Vec<f64> = (0..2000)
+        .map(|n| (0.013 * n as f64).sin() + 0.1 * (0.9 * n as f64).cos())
+        .collect();
+    let mut batch = vec![0.0; x.len()];
+    bl.integrate_into(&x, &mut batch).expect("batch");
+    let mut st = bl.integrator_stream();
+    for (xi, bi) in x.iter().zip(&batch) {
+        assert_eq!(st.push(*xi), *bi);
+    }
+}
