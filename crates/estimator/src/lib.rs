@@ -22,6 +22,9 @@
 //!   and [`ScheduledEstimator::update_at_speed`] (the filter of the nearest design speed,
 //!   state kept across switches).
 //! * [`dare`]: the filter-form discrete Riccati equation by structured doubling.
+//! * [`modes`]: one linear model per adhesion condition (the linearised vehicle with its
+//!   creep coefficients plus an ERRI alignment prior, 36 states), discretised exactly,
+//!   with its steady-state filter — the models of `fusion::modes`.
 //!
 //! * [`riccati`]: stabilising solution of the control-form CARE
 //!   `AᵀX + XA − XBR⁻¹BᵀX + Q = 0` and of the filter (dual) form
@@ -59,7 +62,8 @@
 //! `vehicle_dynamics::sensor_column_names()` order.
 //!
 //! Not covered: cross-weighting terms (`S`/`N` in `xᵀNu`), descriptor systems, sensor
-//! bias states, scheduling with the irregularity level, multiple-model banks.
+//! bias states, scheduling with the irregularity level. (The multiple-model bank and IMM
+//! over [`modes`] live in the `fusion` crate.)
 //!
 //! # Example
 //!
@@ -142,6 +146,7 @@ pub mod design;
 pub mod error;
 pub mod expm;
 pub mod filter;
+pub mod modes;
 pub mod riccati;
 pub mod schedule;
 pub mod tuning;
@@ -154,6 +159,7 @@ pub use expm::{DiscreteNoise, ZohModel, discrete_process_noise, discretise_zoh, 
 pub use filter::{
     Discretisation, Estimate, Estimator, EstimatorGains, FixedLagSmoother, r_squared,
 };
+pub use modes::{AdhesionModel, ContinuousAdhesionModel, ModeDesign};
 pub use riccati::{
     CareOptions, CareProblem, CareSolution, CareStatistics, FilterCareProblem, FilterCareSolution,
     SignScaling, StateScaling, solve_care, solve_filter_care,
