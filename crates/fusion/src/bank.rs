@@ -100,6 +100,43 @@ impl ModelBank {
         })
     }
 
+    /// Set the same initial state mean `x0` (length n) and covariance `p0` (`n×n`) for every
+    /// filter (default zero and identity).
+    ///
+    /// # Errors
+    /// Dimension mismatch or non-finite entries.
+    pub fn with_initial_state(
+        mut self,
+        x0: &DVector<f64>,
+        p0: &DMatrix<f64>,
+    ) -> Result<Self, FusionError> {
+        let n = self.filters.first().map_or(0, |f| f.x.len());
+        if x0.len() != n || p0.shape() != (n, n) {
+            return Err(FusionError::DimensionMismatch {
+                what: "initial state / covariance",
+                expected: format!("{n} and {n}×{n}"),
+                actual: format!("{} and {}×{}", x0.len(), p0.nrows(), p0.ncols()),
+            });
+        }
+        if let Some((index, &value)) = x0
+            .iter()
+            .chain(p0.iter())
+            .enumerate()
+            .find(|(_, v)| !v.is_finite())
+        {
+            return Err(FusionError::NonFiniteInput {
+                what: "initial state / covariance",
+                index,
+                value,
+            });
+        }
+        for f in &mut self.filters {
+            f.x.copy_from(x0);
+            f.p.copy_from(p0);
+        }
+        Ok(self)
+    }
+
     /// One step of every filter with measurement `z`; returns the chosen model index.
     ///
     /// # Errors

@@ -132,4 +132,24 @@ pub enum FusionError {
         /// The window length in samples (rounded).
         samples: usize,
     },
+    /// Building an adhesion model failed (bad design parameter, or no stabilising filter).
+    #[error("adhesion model `{condition}` at {speed_mps} m/s: {source}")]
+    AdhesionModel {
+        /// Condition name.
+        condition: String,
+        /// Design speed \[m/s\].
+        speed_mps: f64,
+        /// The estimator's error.
+        source: estimator::EstimatorError,
+    },
+    /// A mode-tracker setting is outside its accepted range.
+    #[error("mode tracker `{field}` = {value} is invalid; expected {expected}")]
+    InvalidSetting {
+        /// Name of the setting.
+        field: &'static str,
+        /// The offending value.
+        value: f64,
+        /// The accepted range, with its unit.
+        expected: String,
+    },
 }

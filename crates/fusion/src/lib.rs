@@ -6,6 +6,7 @@
 //! | [`fuzzy`] | Mamdani fuzzy inference: triangular, trapezoidal, Gaussian and shoulder membership functions; AND = min, OR = max, NOT = 1−μ, implication = min, aggregation = max; centroid defuzzification on the output grid; firing strength per output term |
 //! | [`imm`] | interacting multiple model filter (Blom & Bar-Shalom 1988) over linear Gaussian models, log-domain mode-probability update |
 //! | [`bank`] | multiple-model bank: independent Kalman filters, lowest normalised innovation energy over a trailing window |
+//! | [`modes`] | the adhesion-condition tracker on a vehicle: IMM and bank over one linearised-vehicle model per condition (`estimator::modes`), speed-scheduled, streaming |
 //!
 //! # Assumptions
 //! * Models are discrete-time (`Φ`, `H`, `Q`, `R` already discretised at the sample
@@ -69,6 +70,7 @@ mod error;
 pub mod fuzzy;
 pub mod imm;
 mod linear;
+pub mod modes;
 
 pub use bank::{BankParams, ModelBank};
 pub use error::FusionError;
@@ -78,3 +80,4 @@ pub use fuzzy::{
 };
 pub use imm::Imm;
 pub use linear::LinearModel;
+pub use modes::{ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig};
