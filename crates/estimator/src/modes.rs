@@ -137,8 +137,7 @@ impl ModeDesign {
     /// # Errors
     /// [`EstimatorError::InvalidOption`] naming the field, or [`EstimatorError::NoSensors`].
     pub fn check(&self) -> Result<(), EstimatorError> {
-        if !(self.sample_rate_hz.is_finite() && (10.0..=2000.0).contains(&self.sample_rate_hz))
-        {
+        if !(self.sample_rate_hz.is_finite() && (10.0..=2000.0).contains(&self.sample_rate_hz)) {
             return Err(EstimatorError::InvalidOption {
                 name: "sample_rate_hz",
                 value: self.sample_rate_hz,
@@ -187,7 +186,11 @@ pub fn alignment_prior(irregularity_constant_m_rad: f64, speed_mps: f64) -> (f64
     (
         v * ERRI_OMEGA_R,
         v * ERRI_OMEGA_C,
-        std::f64::consts::PI * irregularity_constant_m_rad * ERRI_OMEGA_C * ERRI_OMEGA_C * v.powi(3),
+        std::f64::consts::PI
+            * irregularity_constant_m_rad
+            * ERRI_OMEGA_C
+            * ERRI_OMEGA_C
+            * v.powi(3),
     )
 }
 
@@ -232,13 +235,7 @@ impl ContinuousAdhesionModel {
         design: &ModeDesign,
     ) -> Result<Self, EstimatorError> {
         design.check()?;
-        check_range(
-            "slope_factor",
-            slope_factor,
-            0.0,
-            10.0,
-            "(0, 10] × Kalker",
-        )?;
+        check_range("slope_factor", slope_factor, 0.0, 10.0, "(0, 10] × Kalker")?;
         if !(speed_mps.is_finite() && (2.0..=100.0).contains(&speed_mps)) {
             return Err(EstimatorError::InvalidOption {
                 name: "speed_mps",

@@ -72,7 +72,11 @@ fn alignment_prior_matches_the_erri_spectrum() {
     let a_e = IrregularityLevel::Low.constant_m_rad();
     let total = IrregularityLevel::Low.band_variance(0.0, 1e12);
     let rms = alignment_prior_rms_m(a_e);
-    assert!((rms * rms / total - 1.0).abs() < 1e-9, "{} vs {total}", rms * rms);
+    assert!(
+        (rms * rms / total - 1.0).abs() < 1e-9,
+        "{} vs {total}",
+        rms * rms
+    );
     // (2) Spectrum at a few frequencies: |G(jω)|² q / π = S(ω/V)/V (one-sided, per
     // rad/s), G = 1/((s + a)(s + b)).
     for v in [10.0, 30.0, 60.0] {
@@ -141,8 +145,14 @@ fn bad_parameters_are_rejected_with_the_field_name() {
         Err(EstimatorError::InvalidOption { name, .. }) => assert_eq!(name, field),
         other => panic!("expected InvalidOption {field}, got {other:?}"),
     };
-    bad(AdhesionModel::new(&vehicle, 0.0, 30.0, &design), "slope_factor");
-    bad(AdhesionModel::new(&vehicle, f64::NAN, 30.0, &design), "slope_factor");
+    bad(
+        AdhesionModel::new(&vehicle, 0.0, 30.0, &design),
+        "slope_factor",
+    );
+    bad(
+        AdhesionModel::new(&vehicle, f64::NAN, 30.0, &design),
+        "slope_factor",
+    );
     bad(AdhesionModel::new(&vehicle, 0.7, 1.0, &design), "speed_mps");
     bad(
         AdhesionModel::new(

@@ -17,7 +17,11 @@ use vehicle_dynamics::Vehicle;
 fn sensors(k: usize) -> [f64; 14] {
     let t = k as f64 / 200.0;
     std::array::from_fn(|i| {
-        let a = if matches!(i, 4..=7 | 10 | 11 | 13) { 1e-3 } else { 0.1 };
+        let a = if matches!(i, 4..=7 | 10 | 11 | 13) {
+            1e-3
+        } else {
+            0.1
+        };
         a * ((1.3 + 0.7 * i as f64) * t).sin()
     })
 }

@@ -56,6 +56,7 @@ fn run_constant(models: &Arc<ModeModels>, sc: &Scenario, truth: usize) -> RunRes
         imm_confusion: vec![0; r],
         bank_confusion: vec![0; r],
     };
+    let mut flange = 0usize;
     let mut e_sum = vec![0.0; r];
     let mut ll_sum = vec![0.0; r];
     Simulation::new(sc)
@@ -63,6 +64,7 @@ fn run_constant(models: &Arc<ModeModels>, sc: &Scenario, truth: usize) -> RunRes
         .run(|s| {
             let out = tracker.update(&s.sensors.values(), s.speed_mps);
             if s.time_s >= SETTLE_S {
+                flange += usize::from(s.truth.flange_force_n.iter().any(|f| *f != 0.0));
                 for j in 0..r {
                     e_sum[j] += out.window_energies[j] / models.window_samples() as f64;
                     ll_sum[j] += out.log_likelihoods[j];
@@ -78,9 +80,18 @@ fn run_constant(models: &Arc<ModeModels>, sc: &Scenario, truth: usize) -> RunRes
         .expect("run");
     if std::env::var_os("MODES_DEBUG").is_some() {
         eprintln!(
-            "truth {truth}: mean bank e/sample {:?}, mean IMM ll {:?}",
-            e_sum.iter().map(|e| (e / res.scored as f64 * 100.0).round() / 100.0).collect::<Vec<_>>(),
-            ll_sum.iter().map(|e| (e / res.scored as f64 * 100.0).round() / 100.0).collect::<Vec<_>>()
+            "truth {truth} V {} scale {}: flange {:.1} %, mean bank e/sample {:?}, mean IMM ll {:?}",
+            sc.speed.speed(0.0),
+            sc.irregularity_scale,
+            100.0 * flange as f64 / res.scored as f64,
+            e_sum
+                .iter()
+                .map(|e| (e / res.scored as f64 * 100.0).round() / 100.0)
+                .collect::<Vec<_>>(),
+            ll_sum
+                .iter()
+                .map(|e| (e / res.scored as f64 * 100.0).round() / 100.0)
+                .collect::<Vec<_>>()
         );
     }
     res
@@ -131,6 +142,9 @@ fn main() -> std::io::Result<()> {
     }
     if let Some(v) = args.iter().find_map(|a| a.strip_prefix("floor=")) {
         config.imm_probability_floor = v.parse().expect("floor");
+    }
+    if let Some(v) = args.iter().find_map(|a| a.strip_prefix("cap=")) {
+        config.energy_cap = v.parse().expect("cap");
     }
     if let Some(v) = args.iter().find_map(|a| a.strip_prefix("sojourn=")) {
         config.mean_sojourn_s = v.parse().expect("sojourn");
@@ -249,7 +263,10 @@ fn main() -> std::io::Result<()> {
         }
     }
     if confusion {
-        writeln!(o, "(per-speed confusion not implemented; use quick runs per speed)")?;
+        writeln!(
+            o,
+            "(per-speed confusion not implemented; use quick runs per speed)"
+        )?;
     }
     writeln!(
         o,

@@ -39,6 +39,29 @@
 //! over the trailing `round(window_s·f_s)` samples (default 2 s); exact ties go to the
 //! lowest index (order conditions from the best adhesion to the worst).
 //!
+//! # Robustness to flange contact
+//! Flange contact (a stiff dead-band spring in the truth simulator, absent from the
+//! linear models) gives impulsive innovations hundreds of times their predicted size in
+//! every model; the model that "explains" them best is the one with the stiffest creep
+//! guidance (dry), so an uncapped window sum is dominated by a few impacts and votes dry
+//! whatever the rail. The bank therefore adds `min(e_j, cap)` to its window (default
+//! cap 42 = 3·m for 14 sensors; a χ²₁₄ variable exceeds it with probability ≈ 1e-4),
+//! so that a sample where every model fails counts the same for all. The IMM's
+//! likelihood is not capped: with a cap, samples where every model is capped are
+//! decided by `ln det S_j` alone, which biases the IMM towards the model with the
+//! smallest innovation covariance (measured: overall accuracy 90.6 % → 86.1 %).
+//!
+//! # IMM lock-in and the probability floor
+//! The models' measurement matrices differ (an accelerometer sees the creep forces,
+//! `H` contains the creep coefficients), so the state estimate of one model is a poor
+//! starting point for another. In the textbook IMM, a mode whose probability has fallen
+//! far below the switching probability `Ts/T` is re-initialised every sample from the
+//! dominant mode's state and then mispredicts, so it never recovers: measured on the
+//! Polach simulator at 30 m/s the textbook IMM stays on dry for a wet rail and on very
+//! low for a low one. A floor `μ_j ≥ μ_min` (default 1e-3, renormalised) keeps every
+//! model's own state in its mixture (`μ_{j|j} ≈ μ_min/(μ_min + Ts/T)` ≈ 0.8); floor 0
+//! is the textbook IMM.
+//!
 //! # Missing data
 //! If any used sensor value is NaN or infinite, the measurement update is skipped for
 //! every filter (prediction only: `x = Φ x₀`), the IMM probabilities become the predicted
@@ -63,6 +86,10 @@ pub const N_SENSOR_VALUES: usize = 14;
 /// Default [`ModeTrackerConfig::imm_probability_floor`].
 pub const DEFAULT_PROBABILITY_FLOOR: f64 = 1e-3;
 
+/// Default [`ModeTrackerConfig::energy_cap`]: 3·m for the 14 sensors (the χ²₁₄
+/// distribution exceeds 42 with probability ≈ 1e-4).
+pub const DEFAULT_ENERGY_CAP: f64 = 42.0;
+
 /// Everything a [`ModeTracker`] is built from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeTrackerConfig {
@@ -80,6 +107,10 @@ pub struct ModeTrackerConfig {
     /// Lower bound on every IMM mode probability after each update, in [0, 1/r)
     /// (0 = the textbook IMM). See the module docs, "IMM lock-in".
     pub imm_probability_floor: f64,
+    /// Per-sample cap on the normalised innovation energy `e_j = νᵀS_j⁻¹ν` added to the
+    /// bank window, > 0 (`f64::INFINITY` = no cap; the IMM likelihood is never capped).
+    /// See the module docs, "Robustness to flange contact".
+    pub energy_cap: f64,
 }
 
 impl ModeTrackerConfig {
@@ -106,6 +137,7 @@ impl ModeTrackerConfig {
             mean_sojourn_s: 20.0,
             bank_window_s: 2.0,
             imm_probability_floor: DEFAULT_PROBABILITY_FLOOR,
+            energy_cap: DEFAULT_ENERGY_CAP,
         }
     }
 }
@@ -135,11 +167,9 @@ pub fn sojourn_transition(
     }
     let leave = ts_s / mean_sojourn_s;
     let off = leave / (r - 1) as f64;
-    Ok(DMatrix::from_fn(
-        r,
-        r,
-        |i, j| if i == j { 1.0 - leave } else { off },
-    ))
+    Ok(DMatrix::from_fn(r, r, |i, j| {
+        if i == j { 1.0 - leave } else { off }
+    }))
 }
 
 /// A steady-state filter: what one sample needs.
@@ -184,6 +214,7 @@ pub struct ModeModels {
     n: usize,
     sample_rate_hz: f64,
     floor: f64,
+    cap: f64,
 }
 
 impl ModeModels {
@@ -220,11 +251,8 @@ impl ModeModels {
             sample_rate_hz: config.design.sample_rate_hz,
         }
         .window_samples()?;
-        let transition = sojourn_transition(
-            r,
-            config.mean_sojourn_s,
-            1.0 / config.design.sample_rate_hz,
-        )?;
+        let transition =
+            sojourn_transition(r, config.mean_sojourn_s, 1.0 / config.design.sample_rate_hz)?;
         check_transition(&transition)?;
         let floor = config.imm_probability_floor;
         if !(floor.is_finite() && floor >= 0.0 && floor * r as f64 <= 0.5) {
@@ -232,6 +260,14 @@ impl ModeModels {
                 field: "imm_probability_floor",
                 value: floor,
                 expected: format!("[0, {}] (at most half of 1/r)", 0.5 / r as f64),
+            });
+        }
+        let cap = config.energy_cap;
+        if !(cap > 0.0) {
+            return Err(FusionError::InvalidSetting {
+                field: "energy_cap",
+                value: cap,
+                expected: "> 0 (f64::INFINITY for no cap)".to_owned(),
             });
         }
         let mut filters = Vec::with_capacity(r * speeds.len());
@@ -267,6 +303,7 @@ impl ModeModels {
             n,
             sample_rate_hz: config.design.sample_rate_hz,
             floor,
+            cap,
         })
     }
 
@@ -374,7 +411,9 @@ impl ModeTracker {
     /// # Errors
     /// As [`ModeModels::new`].
     pub fn new(vehicle: &Vehicle, config: &ModeTrackerConfig) -> Result<Self, FusionError> {
-        Ok(Self::from_models(Arc::new(ModeModels::new(vehicle, config)?)))
+        Ok(Self::from_models(Arc::new(ModeModels::new(
+            vehicle, config,
+        )?)))
     }
 
     /// A tracker on already-built models: every filter at zero state, equal mode
@@ -570,7 +609,8 @@ impl ModeTracker {
             self.x_pred.gemv(1.0, &f.phi, &self.bank_x[j], 0.0);
             let x = &mut self.bank_x[j];
             if valid {
-                let e = innovate(f, &self.z, &self.x_pred, &mut self.nu, &mut self.s_inv_nu);
+                let e = innovate(f, &self.z, &self.x_pred, &mut self.nu, &mut self.s_inv_nu)
+                    .min(models.cap);
                 x.copy_from(&self.x_pred);
                 x.gemv(1.0, &f.gain, &self.nu, 1.0);
                 let old = &mut self.ring[slot + j];

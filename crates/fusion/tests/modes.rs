@@ -243,7 +243,10 @@ fn textbook_imm_without_floor_matches_a_naive_transcription() {
         phi: built.iter().map(|m| m.phi.clone()).collect(),
         h: built.iter().map(|m| m.h.clone()).collect(),
         gain: built.iter().map(|m| m.gain.clone()).collect(),
-        s: built.iter().map(|m| m.innovation_covariance.clone()).collect(),
+        s: built
+            .iter()
+            .map(|m| m.innovation_covariance.clone())
+            .collect(),
         pi: sojourn_transition(4, 20.0, 0.005).unwrap(),
         x: vec![DVector::zeros(36); 4],
         mu: vec![0.25; 4],
@@ -279,7 +282,10 @@ fn probability_floor_is_respected() {
         let p = &tracker.update(&z, 30.0).probabilities;
         let sum: f64 = p.iter().sum();
         assert!((sum - 1.0).abs() < 1e-12);
-        assert!(p.iter().all(|&v| v >= config.imm_probability_floor * (1.0 - 1e-12)));
+        assert!(
+            p.iter()
+                .all(|&v| v >= config.imm_probability_floor * (1.0 - 1e-12))
+        );
     }
 }
 
@@ -305,8 +311,7 @@ fn non_finite_sensor_skips_the_update_and_keeps_predicting() {
     // Bank: window untouched, states predicted (x = Φ x).
     assert_eq!(out.window_energies, before.window_energies);
     assert_eq!(out.bank_mode, before.bank_mode);
-    let built = AdhesionModel::new(&vehicle, config.conditions[0].1, 30.0, &config.design)
-        .unwrap();
+    let built = AdhesionModel::new(&vehicle, config.conditions[0].1, 30.0, &config.design).unwrap();
     let predicted = &built.phi * &x_before[0];
     assert!((tracker.bank_state(0) - &predicted).norm() <= 1e-12 * predicted.norm());
     // IMM: probabilities = Πᵀ μ (the prediction).
