@@ -140,9 +140,13 @@ fn stationary_bank_equals_the_full_covariance_bank_started_at_steady_state() {
     // at each model's steady-state posterior covariance stays at the DARE fixed point,
     // so its energies equal the tracker's stationary-gain energies up to rounding
     // (relative 1e-6: the DARE solution satisfies the Riccati recursion to its residual
-    // ~1e-12 relative, amplified by the 36-state products and 400-sample sums).
+    // ~1e-12 relative, amplified by the 36-state products and 400-sample sums). The
+    // generic bank has no energy cap, so the tracker's is switched off here.
     let vehicle = Vehicle::mk3();
-    let config = config_30();
+    let config = ModeTrackerConfig {
+        energy_cap: f64::INFINITY,
+        ..config_30()
+    };
     let models = Arc::new(ModeModels::new(&vehicle, &config).unwrap());
     let truth = AdhesionModel::new(&vehicle, 0.2, 30.0, &config.design).unwrap();
     let data = linear_data(&truth, 600, 3);
@@ -438,4 +442,28 @@ fn tracker_is_clone_and_send() {
     fn check<T: Clone + Send + Sync>() {}
     check::<ModeTracker>();
     check::<ModeModels>();
+}
+
+#[test]
+fn bank_energies_are_capped_per_sample() {
+    // A sample of huge values (a flange impact stand-in): every model's energy is far
+    // above the cap, so each window grows by exactly the cap and the choice is unchanged.
+    let vehicle = Vehicle::mk3();
+    let config = config_30();
+    let models = Arc::new(ModeModels::new(&vehicle, &config).unwrap());
+    let gen_model = AdhesionModel::new(&vehicle, 0.2, 30.0, &config.design).unwrap();
+    let mut tracker = ModeTracker::from_models(models);
+    for z in linear_data(&gen_model, 100, 4) {
+        tracker.update(&z, 30.0);
+    }
+    let before = tracker.output().clone();
+    let out = tracker.update(&[50.0; 14], 30.0);
+    for j in 0..4 {
+        let grown = out.window_energies[j] - before.window_energies[j];
+        assert!(
+            (grown - config.energy_cap).abs() < 1e-9,
+            "model {j}: {grown}"
+        );
+    }
+    assert_eq!(out.bank_mode, before.bank_mode);
 }
