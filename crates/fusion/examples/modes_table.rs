@@ -9,8 +9,10 @@
 //!
 //! Run: `cargo run --release -p fusion --example modes_table [quick]`
 //! (`quick`: 30 m/s, scale 1, seed 1 only).
-//! Options: `slopes=dry:0.7,wet:0.2,...` to override the models' slope factors,
-//! `confusion` to print the confusion matrices per speed.
+//! Options: `slopes=dry:0.7,wet:0.2,...` (the models' slope factors), `floor=1e-3`
+//! (IMM probability floor), `cap=42` (bank energy cap, `inf` for none), `sojourn=20`
+//! (mean sojourn time, s). `MODES_DEBUG=1` prints per-run flange-contact share and mean
+//! energies / log-likelihoods on stderr.
 
 use std::io::Write;
 use std::ops::ControlFlow;
@@ -129,7 +131,6 @@ fn step_delays(models: &Arc<ModeModels>, sc: &Scenario, to: usize) -> (Option<f6
 fn main() -> std::io::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let quick = args.iter().any(|a| a == "quick");
-    let confusion = args.iter().any(|a| a == "confusion");
     let mut config = ModeTrackerConfig::presets();
     if let Some(spec) = args.iter().find_map(|a| a.strip_prefix("slopes=")) {
         config.conditions = spec

@@ -263,7 +263,7 @@ impl ModeModels {
             });
         }
         let cap = config.energy_cap;
-        if !(cap > 0.0) {
+        if cap.is_nan() || cap <= 0.0 {
             return Err(FusionError::InvalidSetting {
                 field: "energy_cap",
                 value: cap,

@@ -85,6 +85,10 @@ fn closed_loop_bank_and_imm_pick_the_generating_model() {
             bank_ok as f64 >= need * scored as f64,
             "{name}: bank right at {bank_ok}/{scored}"
         );
+        assert!(
+            imm_ok as f64 >= 0.99 * scored as f64,
+            "{name}: IMM right at {imm_ok}/{scored}"
+        );
         // The generating model's innovations are consistent: mean energy per sample ≈ m
         // = 14 (χ²₁₄; over a 400-sample window the sum has sd √(2·14·400) ≈ 106, i.e.
         // ±0.3 per sample; tolerance ±1.5 also allows the sample correlation of a
