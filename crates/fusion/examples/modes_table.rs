@@ -263,12 +263,6 @@ fn main() -> std::io::Result<()> {
             writeln!(o)?;
         }
     }
-    if confusion {
-        writeln!(
-            o,
-            "(per-speed confusion not implemented; use quick runs per speed)"
-        )?;
-    }
     writeln!(
         o,
         "\nsimulation + tracking: {samples} samples in {sim_s:.1} s"
