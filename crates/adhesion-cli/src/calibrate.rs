@@ -12,9 +12,9 @@ use crate::sweep::{SeedList, parse_seeds};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use estimator::{Estimator, EstimatorGains};
-use fusion::Calibration;
 use fusion::calibration::{FitSettings, Method, TrainingSample};
 use fusion::indicators::{IndicatorBank, IndicatorParams};
+use fusion::{Calibration, ModeModels, ModeTracker};
 use rayon::prelude::*;
 use std::io::Write as _;
 use std::ops::ControlFlow;
@@ -61,6 +61,13 @@ pub struct CalibrateArgs {
     /// Calibration TOML to write (atomically), or - for standard output.
     #[arg(long, short, default_value = "-")]
     pub output: String,
+    /// Methods whose training accuracy alone is below this fraction stay out of the
+    /// fuzzy rules (weight 0).
+    #[arg(long, default_value = "0.75", value_parser = crate::args::float_in(0.0, 1.0, "-"))]
+    pub min_accuracy: f64,
+    /// Calibrate without the multiple-model tracker (IMM and bank).
+    #[arg(long)]
+    pub no_imm: bool,
     /// Do not print the per-method training accuracies.
     #[arg(long, short)]
     pub quiet: bool,
@@ -78,7 +85,9 @@ fn run_case(
     a: &CalibrateArgs,
     gains: &Arc<EstimatorGains>,
     params: &IndicatorParams,
+    modes: Option<&Arc<ModeModels>>,
 ) -> Result<Vec<TrainingSample>> {
+    let mut tracker = modes.map(|m| ModeTracker::from_models(m.clone()));
     let mut f = ScenarioFile {
         duration_s: a.duration,
         seed: case.seed,
@@ -108,12 +117,14 @@ fn run_case(
             s.speed_mps,
             Some(&s.truth.irregularity_m),
         );
+        let mo = tracker.as_mut().map(|t| t.update(&sensors, s.speed_mps));
         if s.time_s >= a.settle && n % every == 0 {
             out.push(TrainingSample {
                 class: case.class,
                 speed_mps: case.speed,
                 indicators: ind,
-                imm: None,
+                imm: mo.as_ref().map(|o| o.probabilities.clone()),
+                bank: mo.as_ref().map(|o| o.bank_mode),
             });
         }
         n += 1;
@@ -149,6 +160,15 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     };
     params.check().context("indicator parameters")?;
     let gains = Arc::new(build_gains(None, None, 1.0 / 200.0)?);
+    let modes = if a.no_imm {
+        None
+    } else {
+        Some(crate::pipeline::mode_models(
+            &a.conditions,
+            &vehicle_dynamics::Vehicle::mk3(),
+            1.0 / 200.0,
+        )?)
+    };
     let mut cases = Vec::new();
     for class in 0..a.conditions.len() {
         for &speed in &a.speeds {
@@ -172,7 +192,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let results: Vec<Result<Vec<TrainingSample>>> = pool.install(|| {
         cases
             .par_iter()
-            .map(|c| run_case(c, a, &gains, &params))
+            .map(|c| run_case(c, a, &gains, &params, modes.as_ref()))
             .collect()
     });
     // The estimated-torque noise floor per speed: the same chain on a perfectly smooth
@@ -187,7 +207,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
                     scale: 0.0,
                     seed: a.seeds.0.first().copied().unwrap_or(1),
                 };
-                let mut w: Vec<f64> = run_case(&case, a, &gains, &params)?
+                let mut w: Vec<f64> = run_case(&case, a, &gains, &params, None)?
                     .iter()
                     .map(|s| s.indicators.wavelet_var)
                     .filter(|x| x.is_finite())
@@ -235,8 +255,16 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             Method::Regressor,
             Method::TrackGain,
             Method::Slip,
-        ],
+        ]
+        .into_iter()
+        .chain(if a.no_imm {
+            vec![]
+        } else {
+            vec![Method::Imm, Method::Bank]
+        })
+        .collect(),
         noise_floor,
+        min_accuracy: a.min_accuracy,
     };
     let cal = Calibration::fit(&samples, &settings).context("fitting the calibration")?;
     let text = format!(

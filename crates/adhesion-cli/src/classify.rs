@@ -248,7 +248,12 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
         // Not used in estimates mode; a plain filter keeps the pipeline type simple.
         Filter::new(args.vehicle.as_ref(), None, None, dt)?
     };
-    let mut pipe = Pipeline::new(filter, cal.clone(), dt, track_mode)?;
+    let modes = if sensor_mode && !args.classify.no_imm {
+        Some(crate::pipeline::mode_models(&cal.classes, &vehicle, dt)?)
+    } else {
+        None
+    };
+    let mut pipe = Pipeline::new(filter, cal.clone(), dt, track_mode, modes)?;
     let classes = cal.classes.clone();
 
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;

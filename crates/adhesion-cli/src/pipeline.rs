@@ -6,7 +6,7 @@ use crate::estimate::Filter;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use estimator::Estimate;
-use fusion::{Calibration, Classification, Classifier};
+use fusion::{Calibration, Classification, Classifier, ModeModels, ModeTracker, ModeTrackerConfig};
 use std::path::PathBuf;
 use std::sync::Arc;
 use vehicle_dynamics::{TrackProfile, Vehicle};
@@ -19,6 +19,29 @@ pub struct ClassifyOptions {
     /// (fixtures/calibration/mk3.toml).
     #[arg(long)]
     pub calibration: Option<PathBuf>,
+    /// Leave the multiple-model tracker (IMM and bank, one linearised vehicle model per
+    /// condition) out of the fusion: indicators only (cheaper; see docs/classify.md).
+    #[arg(long)]
+    pub no_imm: bool,
+}
+
+/// The mode tracker's models for the classes (the four presets, by name)
+/// at sample interval `dt`.
+pub fn mode_models(classes: &[String], vehicle: &Vehicle, dt: f64) -> Result<Arc<ModeModels>> {
+    let mut conditions = Vec::new();
+    for c in classes {
+        let p = contact_model::Preset::from_name(c).with_context(|| {
+            format!(
+                "the multiple-model tracker knows the preset conditions (dry, wet, low, very-low), not '{c}'; use --no-imm with a custom calibration"
+            )
+        })?;
+        conditions.push((c.clone(), p.params().initial_slope_factor()));
+    }
+    let mut config = ModeTrackerConfig::with_slopes(conditions);
+    config.design.sample_rate_hz = 1.0 / dt;
+    Ok(Arc::new(
+        ModeModels::new(vehicle, &config).context("multiple-model tracker")?,
+    ))
 }
 
 /// Loads the calibration named by the options, or the bundled one.
@@ -77,17 +100,25 @@ impl Track {
 pub struct Pipeline {
     filter: Filter,
     classifier: Classifier,
+    modes: Option<ModeTracker>,
     gyro_hold: [f64; 4],
     acc_hold: [f64; 4],
 }
 
 impl Pipeline {
     /// Builds the chain at sample interval `dt`.
-    pub fn new(filter: Filter, cal: Arc<Calibration>, dt: f64, track: bool) -> Result<Self> {
-        let classifier = Classifier::new(cal, dt, track, false).context("classifier")?;
+    pub fn new(
+        filter: Filter,
+        cal: Arc<Calibration>,
+        dt: f64,
+        track: bool,
+        modes: Option<Arc<ModeModels>>,
+    ) -> Result<Self> {
+        let classifier = Classifier::new(cal, dt, track, modes.is_some()).context("classifier")?;
         Ok(Self {
             filter,
             classifier,
+            modes: modes.map(ModeTracker::from_models),
             gyro_hold: [0.0; 4],
             acc_hold: [0.0; 4],
         })
@@ -109,13 +140,14 @@ impl Pipeline {
         let e = self.filter.update(sensors, speed_mps);
         hold(&mut self.acc_hold, &sensors[0..4]);
         hold(&mut self.gyro_hold, &sensors[4..8]);
+        let modes = self.modes.as_mut().map(|m| &*m.update(sensors, speed_mps));
         let c = self.classifier.push(
             &e.torque_yaw_nm,
             &self.acc_hold,
             &self.gyro_hold,
             speed_mps,
             alignment_m,
-            None,
+            modes,
         );
         (e, c)
     }

@@ -19,12 +19,15 @@
 //!
 //! # Fuzzy rules (Mamdani, centroid)
 //! Each method is one fuzzy input on the universe `[0, K−1]` with one triangular term per
-//! class centred at its index, half-width `half_width` (calibrated: wider for a method
-//! whose training class coordinates scatter more; shoulders at the two ends). The output
-//! `adhesion` has one full triangle per class, half-width 1, on `[−1, K]` (so that a lone
-//! end class defuzzifies to its own index). The rules are
-//! `IF <method> IS <class> THEN adhesion IS <class>`, weighted by the method's `weight`
-//! (calibrated from its training accuracy; 0 for chance level). The condition is the class
+//! class centred at its index, half-width `half_width` (calibrated: `1 + rms(u − k)` on
+//! the training samples, so a method whose coordinates scatter more has wider, less
+//! decisive terms; shoulders at the two ends). The output `adhesion` has one full triangle
+//! per class, half-width 1, on `[−1, K]` (so that a lone end class defuzzifies to its own
+//! index). With the default [`Combination::All`] there is one rule per class,
+//! `IF m1 IS c AND m2 IS c AND … THEN adhesion IS c` (min) over the methods with nonzero
+//! weight; [`Combination::Any`] has one rule per method and class, weighted. A method whose
+//! training accuracy is below the calibration's threshold gets weight 0 and stays out of
+//! the rules (its indicator is still computed and written). The condition is the class
 //! nearest the centroid; the confidence is the aggregated firing strength of that class's
 //! term (0 … 1).
 //!
@@ -57,17 +60,20 @@ pub enum Method {
     Imm,
     /// Lateral creepage per unit yaw angle from the wheelset sensors.
     Slip,
+    /// The multiple-model bank's lowest-residual model (its class index).
+    Bank,
 }
 
 impl Method {
     /// All methods in column order.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
         Method::WaveletVar,
         Method::Normalised,
         Method::Regressor,
         Method::TrackGain,
         Method::Imm,
         Method::Slip,
+        Method::Bank,
     ];
 
     /// The method's name (fuzzy input name, CSV column stem).
@@ -79,6 +85,7 @@ impl Method {
             Method::TrackGain => "track_gain",
             Method::Imm => "imm",
             Method::Slip => "slip",
+            Method::Bank => "bank",
         }
     }
 
@@ -96,6 +103,7 @@ impl Method {
             Method::TrackGain => ind.track_gain,
             Method::Imm => f64::NAN,
             Method::Slip => ind.slip,
+            Method::Bank => f64::NAN,
         }
     }
 }
@@ -214,6 +222,11 @@ impl MethodCalibration {
             }
         }
     }
+}
+
+/// The IMM's class coordinate: the expected class index `Σ_j p_j·j`.
+pub fn expected_class(p: &[f64]) -> f64 {
+    p.iter().enumerate().map(|(j, pj)| j as f64 * pj).sum()
 }
 
 /// Class coordinate of `x` through the monotone `centres` (see the module docs).
@@ -340,7 +353,7 @@ impl Calibration {
                     m.weight
                 ));
             }
-            if m.method == Method::Imm {
+            if m.method.is_model_based() {
                 continue;
             }
             let shape_ok = |t: &Vec<Vec<f64>>| {
@@ -506,6 +519,16 @@ pub struct TrainingSample {
     pub indicators: Indicators,
     /// IMM mode probabilities (one per class), if the IMM ran.
     pub imm: Option<Vec<f64>>,
+    /// The bank's chosen class, if the bank ran.
+    pub bank: Option<usize>,
+}
+
+impl Method {
+    /// Whether the method reads the multiple-model tracker (IMM or bank) instead of an
+    /// indicator.
+    pub fn is_model_based(self) -> bool {
+        matches!(self, Method::Imm | Method::Bank)
+    }
 }
 
 /// What [`Calibration::fit`] needs besides the samples.
@@ -526,6 +549,9 @@ pub struct FitSettings {
     /// Noise floor per speed as `(speed_mps, log10 variance)` (see
     /// [`Calibration::noise_floor_log10`]); empty for none.
     pub noise_floor: Vec<(f64, f64)>,
+    /// A method whose training accuracy alone is below this (0 … 1) gets weight 0 and
+    /// stays out of the rules (it is still computed and reported).
+    pub min_accuracy: f64,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -544,7 +570,7 @@ impl Calibration {
     /// `normalised` method, a least-squares line against the excitation); then each
     /// method's class coordinates on the training samples give its accuracy, from which
     /// its membership half-width `1 + rms(u − k)` (clamped to 1 … 3) and rule weight
-    /// `(accuracy − 1/K)/(1 − 1/K)` (clamped to 0 … 1) follow.
+    /// `(accuracy − 1/K)/(1 − 1/K)` (clamped to 0 … 1; 0 below `min_accuracy`) follow.
     ///
     /// # Errors
     /// A class or speed without samples, fewer than 2 classes.
@@ -601,7 +627,7 @@ impl Calibration {
                 weight: 1.0,
                 training_accuracy: 0.0,
             };
-            if method != Method::Imm {
+            if !method.is_model_based() {
                 if mc.scheduled_on_excitation {
                     mc.excitation_slope = vec![vec![0.0; ns]; k];
                     mc.reference_excitation = vec![0.0; ns];
@@ -666,10 +692,13 @@ impl Calibration {
             for s in samples {
                 let u = if method == Method::Imm {
                     match &s.imm {
-                        Some(p) if p.len() == k => {
-                            p.iter().enumerate().map(|(j, pj)| j as f64 * pj).sum()
-                        }
+                        Some(p) if p.len() == k => expected_class(p),
                         _ => continue,
+                    }
+                } else if method == Method::Bank {
+                    match s.bank {
+                        Some(b) => b as f64,
+                        None => continue,
                     }
                 } else {
                     let x = values.method_value(method, &s.indicators, s.speed_mps);
@@ -693,7 +722,11 @@ impl Calibration {
             let chance = 1.0 / k as f64;
             mc.training_accuracy = acc;
             mc.half_width = (1.0 + (se / n as f64).sqrt()).clamp(1.0, 3.0);
-            mc.weight = ((acc - chance) / (1.0 - chance)).clamp(0.0, 1.0);
+            mc.weight = if acc < settings.min_accuracy {
+                0.0
+            } else {
+                ((acc - chance) / (1.0 - chance)).clamp(0.0, 1.0)
+            };
             methods.push(mc);
         }
         let cal = Calibration {

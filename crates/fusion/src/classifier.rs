@@ -13,11 +13,14 @@
 use std::sync::Arc;
 
 use crate::FusionError;
-use crate::calibration::{Calibration, Method, MethodCalibration, class_coordinate};
+use crate::calibration::{
+    Calibration, Method, MethodCalibration, class_coordinate, expected_class,
+};
 use crate::fuzzy::{FuzzyOutput, FuzzySystem};
 use crate::indicators::{IndicatorBank, Indicators, N_WHEELSETS};
+use crate::modes::ModeOutput;
 
-/// Number of methods (indicator columns of [`Classification::coordinates`]).
+/// Number of methods (columns of [`Classification::coordinates`]).
 pub const N_METHODS: usize = Method::ALL.len();
 
 /// One sample's classification.
@@ -77,7 +80,7 @@ impl Classifier {
         let used: Vec<(usize, MethodCalibration)> = cal
             .methods
             .iter()
-            .filter(|m| (track || !m.method.needs_track()) && (imm || m.method != Method::Imm))
+            .filter(|m| (track || !m.method.needs_track()) && (imm || !m.method.is_model_based()))
             .map(|m| {
                 let i = Method::ALL
                     .iter()
@@ -131,8 +134,9 @@ impl Classifier {
     }
 
     /// Pushes one sample (estimated yaw torques, wheelset lateral accelerometers and
-    /// gyros, speed). `imm_probabilities` (one per class) is used when the classifier
-    /// was built with `imm`; `alignment_m` when built with `track`.
+    /// gyros, speed). `modes` (the mode tracker's output for this sample, one probability
+    /// per class) is used when the classifier was built with `imm`; `alignment_m` when
+    /// built with `track`.
     pub fn push(
         &mut self,
         torque_nm: &[f64; N_WHEELSETS],
@@ -140,7 +144,7 @@ impl Classifier {
         yaw_rate_radps: &[f64; N_WHEELSETS],
         speed_mps: f64,
         alignment_m: Option<&[f64; N_WHEELSETS]>,
-        imm_probabilities: Option<&[f64]>,
+        modes: Option<&ModeOutput>,
     ) -> &Classification {
         self.samples += 1;
         let ind = *self.bank.push(
@@ -154,12 +158,14 @@ impl Classifier {
         let mut all_finite = true;
         for (slot, (mi, m)) in self.inputs.iter_mut().zip(&self.used) {
             let u = if m.method == Method::Imm {
-                match imm_probabilities {
-                    Some(p) if p.len() == self.centres.len() => {
-                        p.iter().enumerate().map(|(j, pj)| j as f64 * pj).sum()
+                match modes {
+                    Some(o) if o.probabilities.len() == self.centres.len() => {
+                        expected_class(&o.probabilities)
                     }
                     _ => f64::NAN,
                 }
+            } else if m.method == Method::Bank {
+                modes.map_or(f64::NAN, |o| o.bank_mode as f64)
             } else {
                 let x = self.cal.method_value(m.method, &ind, speed_mps);
                 m.centres_into(
@@ -175,8 +181,10 @@ impl Classifier {
                 }
             };
             self.out.coordinates[*mi] = u;
-            all_finite &= u.is_finite();
-            *slot = u;
+            // A method outside the rules (weight 0) is reported but never holds up the
+            // output; the fuzzy system still needs a finite input for it.
+            all_finite &= u.is_finite() || m.weight == 0.0;
+            *slot = if u.is_finite() { u } else { 0.0 };
         }
         let settled = self.samples > self.settle_samples && all_finite;
         self.out.settled = settled;
