@@ -86,6 +86,82 @@ pub enum FusionError {
     /// A model list is empty.
     #[error("at least one model is needed")]
     NoModels,
+    /// A scalar parameter of evaluation or traversal comparison is out of range.
+    #[error("parameter `{name}` = {value} is out of range: expected {accepted}")]
+    ParameterOutOfRange {
+        /// Name of the parameter (field name of the parameter struct).
+        name: &'static str,
+        /// The value supplied.
+        value: f64,
+        /// The accepted range, in words.
+        accepted: &'static str,
+    },
+    /// The class list of an evaluation is empty, has duplicate names, or its low-adhesion
+    /// flags do not match it.
+    #[error("evaluation classes: {reason}")]
+    InvalidClasses {
+        /// What is wrong, in words.
+        reason: String,
+    },
+    /// A class index pushed into an evaluation is not one of its classes.
+    #[error(
+        "sample {sample}: {what} class index {class} is out of range; {classes} classes (0..{classes})"
+    )]
+    ClassOutOfRange {
+        /// Which argument (`truth`, `leading` or `predicted`).
+        what: &'static str,
+        /// 0-based index of the sample.
+        sample: u64,
+        /// The index supplied.
+        class: usize,
+        /// Number of classes.
+        classes: usize,
+    },
+    /// Sample times (or distances) do not increase strictly, or are not finite.
+    #[error(
+        "{what}: sample {sample} is at {value} after {previous}; expected finite, strictly increasing values"
+    )]
+    NotIncreasing {
+        /// Which series (`time_s`, or the run's `distance_m`).
+        what: &'static str,
+        /// 0-based index of the sample.
+        sample: u64,
+        /// The value supplied.
+        value: f64,
+        /// The value of the previous sample.
+        previous: f64,
+    },
+    /// Two runs to compare do not overlap in distance by at least one window.
+    #[error(
+        "the runs do not overlap enough: reference covers [{reference_start_m}, {reference_end_m}] m, the other run (after the offset) [{other_start_m}, {other_end_m}] m; at least {needed_m} m of overlap needed"
+    )]
+    NoOverlap {
+        /// First distance of the reference run, m.
+        reference_start_m: f64,
+        /// Last distance of the reference run, m.
+        reference_end_m: f64,
+        /// First distance of the other run (offset applied), m.
+        other_start_m: f64,
+        /// Last distance of the other run (offset applied), m.
+        other_end_m: f64,
+        /// The overlap needed (one window), m.
+        needed_m: f64,
+    },
+    /// A comparison metric is undefined on the aligned data (e.g. a window where the
+    /// reference is constant).
+    #[error(
+        "column {column}: {source} (window ending at grid point {grid_index}, distance {distance_m} m)"
+    )]
+    Metric {
+        /// Index of the compared column.
+        column: usize,
+        /// Grid point at which the first undefined window ends (trailing convention).
+        grid_index: usize,
+        /// Distance of that grid point, m.
+        distance_m: f64,
+        /// The underlying error.
+        source: postproc::PostprocError,
+    },
     /// The mode transition matrix is not row-stochastic.
     #[error(
         "transition matrix row {row}: {reason} (entry/sum = {value}); expected entries in [0, 1] and rows summing to 1 within 1e-12"

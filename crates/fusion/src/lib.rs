@@ -66,12 +66,14 @@
 
 pub mod bank;
 mod error;
+pub mod evaluate;
 pub mod fuzzy;
 pub mod imm;
 mod linear;
 
 pub use bank::{BankParams, ModelBank};
 pub use error::FusionError;
+pub use evaluate::{EvaluateParams, Evaluation, Evaluator, Truth};
 pub use fuzzy::{
     Antecedent, FuzzyOutput, FuzzySystem, LinguisticVariable, MembershipFunction, Rule, Term,
     Universe,
