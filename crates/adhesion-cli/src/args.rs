@@ -61,6 +61,11 @@ pub enum Command {
 
     /// Signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns.
     Analyze(crate::analyze::AnalyzeArgs),
+
+    /// Score an adhesion CSV (from `classify`) against the truth of a sensor CSV (from
+    /// `simulate`): accuracy after --settle, confusion matrix, detection delay per change,
+    /// false alarms per km, and the low-adhesion alarm (docs/evaluate.md).
+    Evaluate(crate::evaluate::EvaluateArgs),
 }
 
 /// Direction of the creepage for a creep curve.

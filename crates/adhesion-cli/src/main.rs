@@ -10,6 +10,7 @@ mod analyze;
 mod args;
 mod creep_curve;
 mod estimate;
+mod evaluate;
 mod output;
 mod run;
 mod simulate;
@@ -36,6 +37,7 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         args::Command::Analyze(a) => analyze::run(&a),
+        args::Command::Evaluate(a) => evaluate::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
