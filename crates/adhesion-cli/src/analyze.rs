@@ -1246,36 +1246,16 @@ fn run_compare(a: &CompareArgs) -> Result<()> {
     if let (Some(window_s), Some(time)) = (a.window, time) {
         let ts = table.interval(2)?;
         let n = table.len();
-        let w = window_samples("--window", window_s, ts, n, 2, "a moving metric")?;
+        window_samples("--window", window_s, ts, n, 2, "a moving metric")?;
         let mut r2m = vec![0.0; n];
         moving_r_squared_into(m, c, window_s, ts, &mut r2m)
             .map_err(|e| explain(e, &table, Some(time), &what))?;
-        let (mut mm, mut pm, mut cm) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for t in (w - 1)..n {
-            let s = t + 1 - w;
-            let g = sprague_geers(&m[s..=t], &c[s..=t]).map_err(|e| {
-                let e = match e {
-                    PostprocError::Degenerate {
-                        what: signal,
-                        quantity,
-                        ..
-                    } => PostprocError::Degenerate {
-                        what: signal,
-                        quantity,
-                        start_sample: s,
-                    },
-                    other => other,
-                };
-                explain(e, &table, Some(time), &what)
-            })?;
-            mm[t] = g.magnitude;
-            pm[t] = g.phase;
-            cm[t] = g.comprehensive;
-        }
-        for v in [&mut mm, &mut pm, &mut cm] {
-            let first = v[w - 1];
-            v[..w - 1].iter_mut().for_each(|x| *x = first);
-        }
+        let mut sgm = vec![postproc::metrics::SpragueGeers::default(); n];
+        postproc::metrics::moving_sprague_geers_into(m, c, window_s, ts, &mut sgm)
+            .map_err(|e| explain(e, &table, Some(time), &what))?;
+        let mm: Vec<f64> = sgm.iter().map(|g| g.magnitude).collect();
+        let pm: Vec<f64> = sgm.iter().map(|g| g.phase).collect();
+        let cm: Vec<f64> = sgm.iter().map(|g| g.comprehensive).collect();
         let header = [
             a.io.time_column.as_str(),
             "r_squared_moving",

@@ -122,7 +122,7 @@ pub fn moving_r_squared(
 }
 
 /// Sprague & Geers magnitude, phase and comprehensive errors.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SpragueGeers {
     /// `M = √(I_cc/I_mm) − 1` (+0.2 for a computed signal 20 % too large).
     pub magnitude: f64,
@@ -174,6 +174,80 @@ pub fn sprague_geers(measured: &[f64], computed: &[f64]) -> Result<SpragueGeers>
         phase,
         comprehensive: magnitude.hypot(phase),
     })
+}
+
+/// Trailing moving-window Sprague & Geers metrics, O(1) per sample.
+///
+/// The three time means `I_mm`, `I_cc`, `I_mc` of each window of `round(window_s /
+/// sample_interval_s)` samples come from running sums ([`crate::moving::MovingMean`],
+/// recomputed exactly once per window length), so each value equals [`sprague_geers`] on
+/// that window's slice up to rounding. Samples before the first full window are
+/// back-filled with the first full window's value (as [`moving_r_squared_into`]). A window
+/// where either signal has zero energy is an error naming the window's first sample.
+pub fn moving_sprague_geers_into(
+    measured: &[f64],
+    computed: &[f64],
+    window_s: f64,
+    sample_interval_s: f64,
+    out: &mut [SpragueGeers],
+) -> Result<()> {
+    check_pair(measured, computed)?;
+    check_len("moving Sprague & Geers output", measured.len(), out.len())?;
+    let ts = check_sample_interval(sample_interval_s)?;
+    let w = window_samples("window_s", window_s, ts, 1)?;
+    if measured.len() < w {
+        return Err(PostprocError::SignalTooShort {
+            what: "measured",
+            len: measured.len(),
+            min: w,
+        });
+    }
+    let mut imm = crate::moving::MovingMean::with_window_samples(w);
+    let mut icc = crate::moving::MovingMean::with_window_samples(w);
+    let mut imc = crate::moving::MovingMean::with_window_samples(w);
+    // Non-zero samples per window, counted exactly: a running sum of squares that should be
+    // zero can keep a rounding residue, so zero energy is decided by this count.
+    let (mut nonzero_m, mut nonzero_c) = (0usize, 0usize);
+    for t in 0..measured.len() {
+        let (m, c) = (measured[t], computed[t]);
+        nonzero_m += usize::from(m != 0.0);
+        nonzero_c += usize::from(c != 0.0);
+        if t >= w {
+            nonzero_m -= usize::from(measured[t - w] != 0.0);
+            nonzero_c -= usize::from(computed[t - w] != 0.0);
+        }
+        let mut mm = imm.push(m * m);
+        let mut cc = icc.push(c * c);
+        let mc = imc.push(m * c);
+        if t + 1 >= w {
+            let s = t + 1 - w;
+            for (what, n) in [("measured", nonzero_m), ("computed", nonzero_c)] {
+                if n == 0 {
+                    return Err(PostprocError::Degenerate {
+                        what,
+                        quantity: "energy",
+                        start_sample: s,
+                    });
+                }
+            }
+            // Energy tiny against the rounding residue of the running sum: exact means.
+            if mm <= 0.0 || cc <= 0.0 {
+                let n = w as f64;
+                mm = measured[s..=t].iter().map(|v| v * v).sum::<f64>() / n;
+                cc = computed[s..=t].iter().map(|v| v * v).sum::<f64>() / n;
+            }
+            let magnitude = (cc / mm).sqrt() - 1.0;
+            let phase = (mc / (mm * cc).sqrt()).clamp(-1.0, 1.0).acos() / std::f64::consts::PI;
+            out[t] = SpragueGeers {
+                magnitude,
+                phase,
+                comprehensive: magnitude.hypot(phase),
+            };
+        }
+    }
+    let first = out[w - 1];
+    out[..w - 1].iter_mut().for_each(|v| *v = first);
+    Ok(())
 }
 
 /// Russell's error measures of `computed` against `measured`.

@@ -3,7 +3,9 @@
 mod common;
 
 use postproc::PostprocError;
-use postproc::metrics::{moving_r_squared, r_squared, russell, sprague_geers};
+use postproc::metrics::{
+    SpragueGeers, moving_r_squared, moving_sprague_geers_into, r_squared, russell, sprague_geers,
+};
 use std::f64::consts::PI;
 
 /// Ten whole periods of a unit sinusoid, so that cross terms vanish over the record.
@@ -89,4 +91,47 @@ fn moving_r_squared_matches_naive() {
         assert!((r[t] - want).abs() < 1e-10, "t={t}: {} vs {want}", r[t]);
     }
     assert!(r[..w - 1].iter().all(|v| *v == r[w - 1]));
+}
+
+#[test]
+fn moving_sprague_geers_matches_naive() {
+    let mut rng = common::Rng::new(29);
+    let m: Vec<f64> = (0..3000)
+        .map(|k| (k as f64 * 0.013).sin() + 0.3 * rng.normal())
+        .collect();
+    // Magnitude and phase errors that change along the record.
+    let c: Vec<f64> = m
+        .iter()
+        .enumerate()
+        .map(|(k, v)| (1.0 + 0.3 * (k as f64 * 0.002).sin()) * v + 0.2 * rng.normal())
+        .collect();
+    let ts = 0.01;
+    let mut out = vec![SpragueGeers::default(); m.len()];
+    moving_sprague_geers_into(&m, &c, 1.5, ts, &mut out).expect("energy everywhere");
+    let w = 150;
+    for t in (w - 1..m.len()).step_by(7) {
+        let want = sprague_geers(&m[t + 1 - w..=t], &c[t + 1 - w..=t]).expect("energy");
+        // Sliding means with exact recompute every W samples agree to ~1e-14 relative; the
+        // arccos in P amplifies that only near P = 0 (not reached here, P > 0.05).
+        for (a, b) in [
+            (out[t].magnitude, want.magnitude),
+            (out[t].phase, want.phase),
+            (out[t].comprehensive, want.comprehensive),
+        ] {
+            assert!((a - b).abs() < 1e-10, "t={t}: {a} vs {b}");
+        }
+    }
+    assert!(out[..w - 1].iter().all(|v| *v == out[w - 1]));
+    // A window of zeros in the computed signal is refused, naming its first sample.
+    let mut z = c.clone();
+    z[1000..1200].iter_mut().for_each(|v| *v = 0.0);
+    let err = moving_sprague_geers_into(&m, &z, 1.5, ts, &mut out).unwrap_err();
+    assert_eq!(
+        err,
+        PostprocError::Degenerate {
+            what: "computed",
+            quantity: "energy",
+            start_sample: 1000
+        }
+    );
 }
