@@ -150,14 +150,14 @@ pub enum FusionError {
     /// A comparison metric is undefined on the aligned data (e.g. a window where the
     /// reference is constant).
     #[error(
-        "column {column}: {source} (window ending at grid point {grid_index}, distance {distance_m} m)"
+        "column {column}: {source} (window starting at grid point {grid_index}, distance {distance_m} m)"
     )]
     Metric {
         /// Index of the compared column.
         column: usize,
-        /// Grid point at which the first undefined window ends (trailing convention).
+        /// First grid point of the first window where the metric is undefined.
         grid_index: usize,
-        /// Distance of that grid point, m.
+        /// Distance of that grid point (reference run's frame), m.
         distance_m: f64,
         /// The underlying error.
         source: postproc::PostprocError,

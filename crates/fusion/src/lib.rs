@@ -70,6 +70,7 @@ pub mod evaluate;
 pub mod fuzzy;
 pub mod imm;
 mod linear;
+pub mod traversal;
 
 pub use bank::{BankParams, ModelBank};
 pub use error::FusionError;
@@ -80,3 +81,4 @@ pub use fuzzy::{
 };
 pub use imm::Imm;
 pub use linear::LinearModel;
+pub use traversal::{CompareParams, TraversalComparison, compare_runs};

@@ -88,20 +88,36 @@ pub fn moving_r_squared_into(
     }
     let mut stats = MovingStats::with_window_samples(w, VarianceNormalisation::Population);
     let mut res = crate::moving::MovingMean::with_window_samples(w);
+    // Adjacent pairs that differ inside the window, counted exactly: a sliding variance of a
+    // constant stretch keeps a rounding residue, so constancy is decided by this count.
+    let differs = |k: usize| usize::from(k >= 1 && measured[k] != measured[k - 1]);
+    let mut changes = 0usize;
     for t in 0..measured.len() {
         let s = stats.push(measured[t]);
         let e = measured[t] - computed[t];
         let mean_sq = res.push(e * e);
+        changes += differs(t);
+        if t + 1 > w {
+            changes -= differs(t + 1 - w);
+        }
         if t + 1 >= w {
-            // Both are per-sample means over the same W samples, so their ratio is SS_res/SS_tot.
-            if s.variance.is_nan() || s.variance <= 0.0 {
+            let start = t + 1 - w;
+            if changes == 0 {
                 return Err(PostprocError::Degenerate {
                     what: "measured",
                     quantity: "variance",
-                    start_sample: t + 1 - w,
+                    start_sample: start,
                 });
             }
-            out[t] = 1.0 - mean_sq / s.variance;
+            let mut variance = s.variance;
+            if !(variance > 0.0) {
+                // Varies, but by less than the running sums' rounding: exact two-pass value.
+                let win = &measured[start..=t];
+                let mean = win.iter().sum::<f64>() / w as f64;
+                variance = win.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / w as f64;
+            }
+            // Both are per-sample means over the same W samples, so their ratio is SS_res/SS_tot.
+            out[t] = 1.0 - mean_sq / variance;
         }
     }
     let first = out[w - 1];

@@ -135,3 +135,27 @@ fn moving_sprague_geers_matches_naive() {
         }
     );
 }
+
+#[test]
+fn moving_r_squared_refuses_a_constant_window_exactly() {
+    // A sliding variance over a constant stretch keeps a rounding residue (~1e-17, not 0);
+    // the first window lying wholly in the stretch must still be refused, by its start.
+    let mut rng = common::Rng::new(31);
+    let mut m: Vec<f64> = (0..3000)
+        .map(|k| 3.0 + (k as f64 * 0.01).sin() + 0.2 * rng.normal())
+        .collect();
+    m[1000..1500].iter_mut().for_each(|v| *v = 0.25);
+    let c = m.clone();
+    let err = moving_r_squared(&m, &c, 2.0, 0.005).unwrap_err();
+    assert_eq!(
+        err,
+        PostprocError::Degenerate {
+            what: "measured",
+            quantity: "variance",
+            start_sample: 1000
+        }
+    );
+    // A window ending one sample before the stretch's end is not constant: fine.
+    let r = moving_r_squared(&m[..1399], &c[..1399], 2.0, 0.005).expect("varies");
+    assert!(r.iter().all(|v| v.is_finite()));
+}
