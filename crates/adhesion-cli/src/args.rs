@@ -66,6 +66,12 @@ pub enum Command {
     /// `simulate`): accuracy after --settle, confusion matrix, detection delay per change,
     /// false alarms per km, and the low-adhesion alarm (docs/evaluate.md).
     Evaluate(crate::evaluate::EvaluateArgs),
+
+    /// Compare two runs over the same track (e.g. yesterday's and today's estimates)
+    /// aligned by distance: moving R² and Sprague & Geers, regions of change
+    /// (docs/compare.md).
+    #[command(allow_negative_numbers = true)]
+    Compare(crate::compare::CompareArgs),
 }
 
 /// Direction of the creepage for a creep curve.

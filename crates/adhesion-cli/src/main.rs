@@ -8,6 +8,7 @@
 
 mod analyze;
 mod args;
+mod compare;
 mod creep_curve;
 mod estimate;
 mod evaluate;
@@ -38,6 +39,7 @@ fn main() -> ExitCode {
         },
         args::Command::Analyze(a) => analyze::run(&a),
         args::Command::Evaluate(a) => evaluate::run(&a),
+        args::Command::Compare(a) => compare::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
