@@ -122,7 +122,7 @@ fn identical_runs_agree_and_a_low_patch_is_located() {
     assert_eq!(r.len(), 1, "{}", String::from_utf8_lossy(&out.stdout));
     let (a, b) = r[0];
     // Within a window (50 m) of the patch, extended by the vehicle's length at its exit.
-    assert!(a >= 800.0 - 50.0 && a < 1000.0, "{a}");
+    assert!((800.0 - 50.0..1000.0).contains(&a), "{a}");
     assert!(b > 800.0 && b <= 1000.0 + VEHICLE_M + 50.0, "{b}");
 }
 
@@ -180,7 +180,7 @@ fn runs_at_different_speeds_align_by_distance() {
     let r = regions(&out);
     assert_eq!(r.len(), 1, "{}", String::from_utf8_lossy(&out.stdout));
     let (a, b) = r[0];
-    assert!(a >= 800.0 - 50.0 && a < 1000.0, "{a}");
+    assert!((800.0 - 50.0..1000.0).contains(&a), "{a}");
     assert!(b > 800.0 && b <= 1000.0 + VEHICLE_M + 50.0, "{b}");
 }
 

@@ -110,7 +110,7 @@ pub fn moving_r_squared_into(
                 });
             }
             let mut variance = s.variance;
-            if !(variance > 0.0) {
+            if variance.is_nan() || variance <= 0.0 {
                 // Varies, but by less than the running sums' rounding: exact two-pass value.
                 let win = &measured[start..=t];
                 let mean = win.iter().sum::<f64>() / w as f64;

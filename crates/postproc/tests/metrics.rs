@@ -125,7 +125,7 @@ fn moving_sprague_geers_matches_naive() {
     // A window of zeros in the computed signal is refused, naming its first sample.
     let mut z = c.clone();
     z[1000..1200].iter_mut().for_each(|v| *v = 0.0);
-    let err = moving_sprague_geers_into(&m, &z, 1.5, ts, &mut out).unwrap_err();
+    let err = moving_sprague_geers_into(&m, &z, 1.5, ts, &mut out).expect_err("zero energy");
     assert_eq!(
         err,
         PostprocError::Degenerate {
@@ -146,7 +146,7 @@ fn moving_r_squared_refuses_a_constant_window_exactly() {
         .collect();
     m[1000..1500].iter_mut().for_each(|v| *v = 0.25);
     let c = m.clone();
-    let err = moving_r_squared(&m, &c, 2.0, 0.005).unwrap_err();
+    let err = moving_r_squared(&m, &c, 2.0, 0.005).expect_err("constant window");
     assert_eq!(
         err,
         PostprocError::Degenerate {
