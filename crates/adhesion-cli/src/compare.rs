@@ -59,7 +59,9 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value = "centred")]
     pub alignment: AlignmentChoice,
     /// Sprague & Geers comprehensive error C above which a point has changed, (0, 10].
-    #[arg(long, default_value = "0.3", value_parser = float_above(0.0, 10.0, "-"))]
+    /// The default is above what sensor noise alone gives between two dry runs at the same
+    /// speed (0.37-0.47) and well below a low patch (about 2); see docs/compare.md.
+    #[arg(long, default_value = "0.6", value_parser = float_above(0.0, 10.0, "-"))]
     pub threshold_c: f64,
     /// Shortest region of change reported [m], 0–1e6.
     #[arg(long, default_value = "10", value_parser = float_in(0.0, 1e6, "m"))]

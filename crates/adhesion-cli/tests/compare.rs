@@ -16,7 +16,8 @@ fn ok(out: &Output) {
     );
 }
 
-/// Simulates 60 s with seed 3 (the same track for every speed), then estimates.
+/// Simulates 60 s (seed 3 unless `extra` sets one; the same track for every speed), then
+/// estimates.
 fn estimated(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     let sensors = dir.join(format!("{name}.csv"));
     let est = dir.join(format!("{name}_est.csv"));
@@ -24,12 +25,13 @@ fn estimated(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
         "simulate",
         "--duration",
         "60",
-        "--seed",
-        "3",
         "-q",
         "-o",
         sensors.to_str().unwrap(),
     ];
+    if !extra.contains(&"--seed") {
+        args.extend(["--seed", "3"]);
+    }
     args.extend_from_slice(extra);
     ok(&cli().args(&args).output().unwrap());
     ok(&cli()
@@ -124,6 +126,44 @@ fn identical_runs_agree_and_a_low_patch_is_located() {
     // Within a window (50 m) of the patch, extended by the vehicle's length at its exit.
     assert!((800.0 - 50.0..1000.0).contains(&a), "{a}");
     assert!(b > 800.0 && b <= 1000.0 + VEHICLE_M + 50.0, "{b}");
+}
+
+#[test]
+fn dry_runs_with_different_sensor_noise_show_no_change() {
+    // Yesterday and today on the same track (irregularity seed 3) with other sensor noise
+    // (seed 5): the default threshold (0.6) is above the noise (largest C 0.38 here).
+    let dir = tempfile::tempdir().unwrap();
+    let yesterday = estimated(dir.path(), "y", &[]);
+    let today = estimated(
+        dir.path(),
+        "t",
+        &["--seed", "5", "--irregularity-seed", "3"],
+    );
+    let out = compare(&yesterday, &today, &[]);
+    ok(&out);
+    assert!(
+        regions(&out).is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let patch = estimated(
+        dir.path(),
+        "tp",
+        &[
+            "--seed",
+            "5",
+            "--irregularity-seed",
+            "3",
+            "--patch",
+            "800:1000:low",
+        ],
+    );
+    let out = compare(&yesterday, &patch, &[]);
+    ok(&out);
+    let r = regions(&out);
+    assert_eq!(r.len(), 1, "{}", String::from_utf8_lossy(&out.stdout));
+    assert!((800.0 - 50.0..1000.0).contains(&r[0].0));
+    assert!(r[0].1 > 800.0 && r[0].1 <= 1000.0 + VEHICLE_M + 50.0);
 }
 
 #[test]

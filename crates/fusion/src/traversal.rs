@@ -57,7 +57,7 @@ pub enum WindowAlignment {
 /// | `step_m` | m | coarser run's mean spacing | (0, window_m/3] | grid spacing |
 /// | `offset_m` | m | 0 | finite | added to the other run's distances |
 /// | `alignment` | – | centred | centred, trailing | window placement |
-/// | `threshold_c` | – | 0.3 | (0, 10] | S&G comprehensive error above which a point is changed |
+/// | `threshold_c` | – | 0.6 | (0, 10] | S&G comprehensive error above which a point is changed (0.6: above the 0.37–0.47 seen between dry runs with different sensor noise, below the ≈ 2 of a low patch; `docs/compare.md`) |
 /// | `min_region_m` | m | 10 | [0, 1e6] | shortest region reported |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CompareParams {
@@ -82,7 +82,7 @@ impl Default for CompareParams {
             step_m: None,
             offset_m: 0.0,
             alignment: WindowAlignment::Centred,
-            threshold_c: 0.3,
+            threshold_c: 0.6,
             min_region_m: 10.0,
         }
     }

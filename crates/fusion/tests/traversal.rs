@@ -69,7 +69,7 @@ fn amplitude_scaling_gives_sprague_geers_magnitude() {
             assert!(m.sg_p[i] < 1e-7);
             assert!((m.sg_c[i] - want_m.abs()).abs() < 1e-7);
         }
-        // C = 0.2 < 0.3: no region; with a threshold of 0.1 the whole overlap is one.
+        // C = 0.2 < 0.6: no region; with a threshold of 0.1 the whole overlap is one.
         assert!(r.regions.is_empty());
         let low = CompareParams {
             threshold_c: 0.1,
@@ -177,7 +177,11 @@ fn a_changed_stretch_is_found_where_it_is() {
         distance_m: &d,
         columns: &cz,
     };
-    let r = compare_runs(&a, &b, &params()).expect("comparable");
+    let p = CompareParams {
+        threshold_c: 0.3,
+        ..params()
+    };
+    let r = compare_runs(&a, &b, &p).expect("comparable");
     assert_eq!(r.regions.len(), 1, "{:?}", r.regions);
     let g = r.regions[0];
     // With a 50 m centred window, C > 0.3 needs M < −0.3, i.e. more than 68 % of the
@@ -193,7 +197,7 @@ fn a_changed_stretch_is_found_where_it_is() {
     // Trailing windows report the same region half a window (25 m) later.
     let trailing = CompareParams {
         alignment: WindowAlignment::Trailing,
-        ..params()
+        ..p
     };
     let t = compare_runs(&a, &b, &trailing).expect("comparable");
     assert_eq!(t.regions.len(), 1);
