@@ -10,8 +10,10 @@ mod analyze;
 mod args;
 mod calibrate;
 mod classify;
+mod compare;
 mod creep_curve;
 mod estimate;
+mod evaluate;
 mod output;
 mod pipeline;
 mod run;
@@ -41,6 +43,8 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         args::Command::Analyze(a) => analyze::run(&a),
+        args::Command::Evaluate(a) => evaluate::run(&a),
+        args::Command::Compare(a) => compare::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

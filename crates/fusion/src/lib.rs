@@ -69,16 +69,19 @@ pub mod bank;
 pub mod calibration;
 pub mod classifier;
 mod error;
+pub mod evaluate;
 pub mod fuzzy;
 pub mod imm;
 pub mod indicators;
 mod linear;
 pub mod modes;
+pub mod traversal;
 
 pub use bank::{BankParams, ModelBank};
 pub use calibration::{Calibration, FitSettings, Method, MethodCalibration, TrainingSample};
 pub use classifier::{Classification, Classifier};
 pub use error::FusionError;
+pub use evaluate::{EvaluateParams, Evaluation, Evaluator, Truth};
 pub use fuzzy::{
     Antecedent, FuzzyOutput, FuzzySystem, LinguisticVariable, MembershipFunction, Rule, Term,
     Universe,
@@ -87,3 +90,4 @@ pub use imm::Imm;
 pub use indicators::{IndicatorBank, IndicatorParams, Indicators};
 pub use linear::LinearModel;
 pub use modes::{ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig};
+pub use traversal::{CompareParams, TraversalComparison, compare_runs};
