@@ -104,13 +104,21 @@ fig8: (_step "0.5") (_step "1") (_step "2")
     done
     {{fig}} render docs/figures/specs/fig8.toml
 
-# Every figure that exists so far.
-figures: fig-creep fig1 fig2 fig4 fig5-6 fig7 fig8
+# Figure 9 as a working diagram: the main-job run classified, fused output against truth
+# with each method beneath.
+fig9:
+    mkdir -p {{out}}
+    {{cli}} simulate --scenario fixtures/scenarios/main-job.toml --quiet --output {{out}}/fig9-sim.csv
+    {{cli}} classify --input {{out}}/fig9-sim.csv --quiet --output {{out}}/fig9-cls.csv
+    {{fig}} render docs/figures/specs/fig9.toml
 
-# A small sweep (4 conditions x 3 irregularity scales x 3 speeds x 2 seeds, 30 s each)
-# and a plot of the estimator's R² over speed (the fused accuracy joins when classify exists).
+# Every paper figure (1, 2, 4-9) and the creep curves.
+figures: fig-creep fig1 fig2 fig4 fig5-6 fig7 fig8 fig9
+
+# A small sweep (4 conditions + random patch layouts x 3 irregularity scales x 3 speeds
+# x 2 seeds, 60 s each) and plots of the fused accuracy and the estimator's R² over speed.
 sweep-demo:
     mkdir -p {{out}}
-    {{cli}} sweep --conditions dry,wet,low,very-low --irregularity-scales 0.5,1,2 --speeds 20,30,50 \
-        --seeds 1..2 --duration 30 --output {{out}}/sweep-demo.csv
+    {{cli}} sweep --conditions dry,wet,low,very-low,patches --irregularity-scales 0.5,1,2 --speeds 20,30,50 \
+        --seeds 1..2 --duration 60 --output {{out}}/sweep-demo.csv
     {{fig}} render docs/figures/specs/sweep-demo.toml

@@ -60,6 +60,11 @@ pub enum Command {
     /// weights) on a training sweep of constant-adhesion simulations and write it as TOML.
     Calibrate(crate::calibrate::CalibrateArgs),
 
+    /// Acceptance tables (Markdown) of a sweep summary: pooled confusion matrix, accuracy
+    /// per method, by speed, irregularity and condition, delays, false alarms and the
+    /// low-adhesion alarm.
+    Summarize(crate::summarize::SummarizeArgs),
+
     /// Run the pipeline over a grid (conditions × irregularity scales × speeds × seeds) in
     /// parallel; one summary row per case, flushed in case order; --resume, --shard K/N.
     ///

@@ -18,6 +18,7 @@ mod output;
 mod pipeline;
 mod run;
 mod simulate;
+mod summarize;
 mod sweep;
 mod table;
 
@@ -33,6 +34,7 @@ fn main() -> ExitCode {
         args::Command::Run(a) => run::run(&a),
         args::Command::Classify(a) => classify::run(&a),
         args::Command::Calibrate(a) => calibrate::run(&a),
+        args::Command::Summarize(a) => summarize::run(&a),
         args::Command::Merge(a) => sweep::merge(&a),
         args::Command::Sweep(a) => match sweep::run(&a) {
             Ok(0) => Ok(()),

@@ -166,6 +166,11 @@ pub struct Resolved {
 
 /// Merges `--scenario` and the flags and loads every file they name.
 pub fn resolve(args: &SimulateArgs) -> Result<Resolved> {
+    resolve_over(args, ScenarioFile::default())
+}
+
+/// As [`resolve`], with `default` as the scenario when `--scenario` is not given.
+pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolved> {
     let (mut file, base) = match &args.scenario {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -174,7 +179,7 @@ pub fn resolve(args: &SimulateArgs) -> Result<Resolved> {
                 .with_context(|| format!("in scenario file {}", p.display()))?;
             (f, p.parent().map(Path::to_path_buf).unwrap_or_default())
         }
-        None => (ScenarioFile::default(), PathBuf::new()),
+        None => (default, PathBuf::new()),
     };
     let rel = |s: &str| -> PathBuf {
         let p = PathBuf::from(s);

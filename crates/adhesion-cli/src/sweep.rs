@@ -13,23 +13,31 @@
 //!   back into case order.
 
 use crate::estimate::{Filter, build_gains, channel_names};
-use crate::run::score;
+use crate::pipeline::ClassifyOptions;
+use crate::run::{ChainSetup, Outcome, run_chain};
 use crate::simulate::resolve_file;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use estimator::{Estimator, EstimatorGains};
+use fusion::calibration::Method;
+use fusion::{EvaluateParams, Evaluation};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::fs::OpenOptions;
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
+use vehicle_dynamics::scenario::Patch;
 use vehicle_dynamics::{ScenarioFile, Simulation};
 
 /// Arguments of `sweep`.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
-    /// Adhesion conditions (comma separated).
+    /// Adhesion conditions (comma separated); `patches` is a layout instead: dry rail with
+    /// one patch of each other class (wet, low, very-low) in a random order at random
+    /// places, drawn from the case's seed (see docs/sweep.md).
     #[arg(long, value_delimiter = ',', default_value = "dry,wet,low,very-low")]
     pub conditions: Vec<String>,
     /// Irregularity scale factors (comma separated), each 0–10.
@@ -44,9 +52,21 @@ pub struct SweepArgs {
     /// Duration of each case [s], (0, 3600].
     #[arg(long, default_value = "30", value_parser = crate::args::float_above(0.0, 3600.0, "s"))]
     pub duration: f64,
-    /// Settling time excluded from the scores [s].
+    /// Settling time excluded from the estimator's R² [s].
     #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub score_settle: f64,
+    /// Classification options.
+    #[command(flatten)]
+    pub classify: ClassifyOptions,
+    /// Track-data mode (the simulated track as the measured track profile).
+    #[arg(long)]
+    pub track: bool,
+    /// Settling time excluded from the classification scores [s].
+    #[arg(long, default_value = "10", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    pub evaluate_settle: f64,
+    /// Minimum duration of a detection or false alarm [s].
+    #[arg(long, default_value = "1", value_parser = crate::args::float_in(0.0, 60.0, "s"))]
+    pub min_alarm: f64,
     /// Worker threads (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub jobs: Option<u16>,
@@ -160,11 +180,110 @@ pub fn header() -> String {
     ];
     h.extend(channel_names().iter().map(|c| format!("r2_{c}")));
     h.push("flange_samples".into());
+    h.extend(FUSED_COLUMNS.iter().map(|c| c.to_string()));
+    h.extend(Method::ALL.iter().map(|m| format!("accuracy_{}", m.name())));
+    h.extend(
+        Method::ALL
+            .iter()
+            .map(|m| format!("low_alarm_accuracy_{}", m.name())),
+    );
+    for t in CLASSES {
+        for p in CLASSES {
+            h.push(format!("n_{t}_as_{p}"));
+        }
+    }
     h.push("run_time_s".into());
     h.join(",")
 }
 
-fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>) -> String {
+/// The fused classification's summary fields in a sweep row (names of
+/// `Evaluation::summary`).
+const FUSED_COLUMNS: [&str; 13] = [
+    "accuracy",
+    "low_alarm_accuracy",
+    "changes",
+    "changes_detected",
+    "median_delay_s",
+    "median_delay_from_leading_s",
+    "false_alarms_per_km",
+    "exposure_km",
+    "low_alarm_changes",
+    "low_alarm_detected",
+    "low_alarm_median_delay_s",
+    "low_alarm_false_alarms",
+    "low_alarm_exposure_km",
+];
+
+/// The sweep's classes (the bundled calibration's): the confusion columns.
+const CLASSES: [&str; 4] = ["dry", "wet", "low", "very-low"];
+
+/// Number of result cells after `status`.
+fn result_cells() -> usize {
+    header().split(',').count() - 8
+}
+
+fn get(e: &Evaluation, name: &str) -> f64 {
+    e.summary()
+        .iter()
+        .find(|(n, _)| n == name)
+        .map_or(f64::NAN, |x| x.1)
+}
+
+/// The random patch layout of a `patches` case: dry, then the other classes in a random
+/// order, each in one of three equal slots after the first 12 s, with a random start and
+/// a length of 50–90 % of a half slot.
+pub fn patch_layout(seed: u64, speed_mps: f64, duration_s: f64) -> Vec<Patch> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let mut order = vec!["wet", "low", "very-low"];
+    for i in (1..order.len()).rev() {
+        let j = ((unit() * (i + 1) as f64) as usize).min(i);
+        order.swap(i, j);
+    }
+    let start = 12.0;
+    let slot = (duration_s - start) / 3.0;
+    order
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let len = slot * 0.5 * (0.5 + 0.4 * unit());
+            let t0 = start + k as f64 * slot + (slot * 0.5 - len) * unit();
+            Patch {
+                start_m: t0 * speed_mps,
+                end_m: (t0 + len) * speed_mps,
+                condition: (*c).to_string(),
+            }
+        })
+        .collect()
+}
+
+fn outcome_cells(o: &Outcome) -> Vec<String> {
+    let mut cells: Vec<String> = o.r2.iter().map(|r| format!("{}", r.value())).collect();
+    cells.push(o.summary.flange_samples.iter().sum::<usize>().to_string());
+    for c in FUSED_COLUMNS {
+        cells.push(format!("{}", get(&o.fused, c)));
+    }
+    for key in ["accuracy", "low_alarm_accuracy"] {
+        for m in Method::ALL {
+            let v = o
+                .methods
+                .iter()
+                .find(|(x, _)| *x == m)
+                .map_or(f64::NAN, |(_, e)| get(e, key));
+            cells.push(format!("{v}"));
+        }
+    }
+    let conf = &o.fused.classes.confusion;
+    for t in 0..CLASSES.len() {
+        for p in 0..CLASSES.len() {
+            let n = conf.get(t).and_then(|r| r.get(p)).copied().unwrap_or(0);
+            cells.push(n.to_string());
+        }
+    }
+    cells
+}
+
+fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>, setup: &ChainSetup) -> String {
     let started = std::time::Instant::now();
     let result = (|| -> Result<String> {
         let mut f = ScenarioFile {
@@ -173,24 +292,28 @@ fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>) -> String {
             ..ScenarioFile::default()
         };
         f.speed.constant_mps = Some(case.speed_mps);
-        f.adhesion.default = case.condition.clone();
+        if case.condition == "patches" {
+            f.adhesion.default = "dry".into();
+            f.adhesion.patches = patch_layout(case.seed, case.speed_mps, a.duration);
+        } else {
+            f.adhesion.default = case.condition.clone();
+        }
         f.irregularity.scale = case.scale;
         let resolved = resolve_file(f)?;
         let sim = Simulation::new(&resolved.scenario).context("simulation")?;
-        let s = score(
+        let o = run_chain(
             &sim,
+            &resolved.scenario,
             Filter::Plain(Estimator::new(gains.clone())),
-            a.score_settle,
+            setup,
         )?;
-        let mut cells: Vec<String> = s.r2.iter().map(|r| format!("{}", r.value())).collect();
-        cells.push(s.summary.flange_samples.iter().sum::<usize>().to_string());
-        Ok(cells.join(","))
+        Ok(outcome_cells(&o).join(","))
     })();
     let (status, rest) = match result {
         Ok(r) => ("ok".to_string(), r),
         Err(e) => {
             let msg = format!("{e:#}").replace([',', '\n', '"'], ";");
-            (format!("error: {msg}"), [""; 9].join(","))
+            (format!("error: {msg}"), vec![""; result_cells()].join(","))
         }
     };
     format!(
@@ -275,6 +398,24 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
     };
     let todo = &mine[done..];
     let gains = Arc::new(build_gains(None, None, 1.0 / 200.0)?);
+    let setup = ChainSetup::new(
+        &a.classify,
+        &vehicle_dynamics::Vehicle::mk3(),
+        1.0 / 200.0,
+        a.track,
+        EvaluateParams {
+            settle_s: a.evaluate_settle,
+            min_alarm_s: a.min_alarm,
+        },
+        a.score_settle,
+    )?;
+    if setup.calibration.classes != CLASSES {
+        bail!(
+            "sweep: the calibration's classes ({}) must be {} (the summary's confusion columns)",
+            setup.calibration.classes.join(", "),
+            CLASSES.join(", ")
+        );
+    }
     let file = if done > 0 {
         OpenOptions::new().append(true).open(&a.output)
     } else {
@@ -315,7 +456,7 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     pool.install(|| {
         todo.par_iter().enumerate().for_each(|(pos, case)| {
-            let row = run_case(case, a, &gains);
+            let row = run_case(case, a, &gains, &setup);
             if row
                 .split(',')
                 .nth(6)
