@@ -65,6 +65,11 @@ pub struct CalibrateArgs {
     /// fuzzy rules (weight 0).
     #[arg(long, default_value = "0.75", value_parser = crate::args::float_in(0.0, 1.0, "-"))]
     pub min_accuracy: f64,
+    /// Put every method above --min-accuracy into the rules (min-AND) instead of choosing
+    /// the methods and the combination by greedy forward selection on the training
+    /// samples' fused accuracy.
+    #[arg(long)]
+    pub all_methods: bool,
     /// Calibrate without the multiple-model tracker (IMM and bank).
     #[arg(long)]
     pub no_imm: bool,
@@ -265,6 +270,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         .collect(),
         noise_floor,
         min_accuracy: a.min_accuracy,
+        select_rules: !a.all_methods,
     };
     let cal = Calibration::fit(&samples, &settings).context("fitting the calibration")?;
     let text = format!(
@@ -280,6 +286,17 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             samples.len(),
             cases.len(),
             started.elapsed().as_secs_f64()
+        );
+        eprintln!(
+            "  fused ({:?} over {}) training accuracy {:5.1} %",
+            cal.combination,
+            cal.methods
+                .iter()
+                .filter(|m| m.weight > 0.0)
+                .map(|m| m.method.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+            100.0 * cal.fused_training_accuracy
         );
         for m in &cal.methods {
             eprintln!(

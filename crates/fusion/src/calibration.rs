@@ -38,7 +38,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::FusionError;
-use crate::fuzzy::{FuzzySystem, LinguisticVariable, MembershipFunction as Mf, Rule, Universe};
+use crate::fuzzy::{
+    Antecedent, FuzzySystem, LinguisticVariable, MembershipFunction as Mf, Rule, Universe,
+};
 use crate::indicators::{IndicatorParams, Indicators};
 
 /// Current calibration file format version.
@@ -162,6 +164,9 @@ pub struct Calibration {
     /// How the methods' memberships combine in the rules.
     #[serde(default)]
     pub combination: Combination,
+    /// Fused accuracy on the training samples (for the record; 0 when not measured).
+    #[serde(default)]
+    pub fused_training_accuracy: f64,
     /// One entry per method.
     pub methods: Vec<MethodCalibration>,
 }
@@ -178,7 +183,21 @@ pub enum Combination {
     /// One rule per method and class, `IF m IS c THEN c`, weighted by the method's weight
     /// (max aggregation: any method can vote).
     Any,
+    /// The most accurate method (the *lead*) names the class, the others must agree on
+    /// whether adhesion is low: for each class `c`,
+    /// `IF lead IS c AND (m2 IS g1 OR m2 IS g2 …) AND (m3 IS …) THEN c`, where `g1, g2, …`
+    /// are the classes of `c`'s group (the low classes, or the others); plus a fallback
+    /// `IF lead IS c THEN c` with weight [`LEAD_FALLBACK_WEIGHT`], so that the lead still
+    /// speaks (with low confidence) when the others disagree.
+    Lead,
 }
+
+/// Rule bases whose fused training accuracy is within this of the best count as equal in
+/// [`Calibration::fit`]'s selection (then the one with more methods wins).
+pub const SELECTION_TOLERANCE: f64 = 0.005;
+
+/// Weight of the lead method's fallback rules in [`Combination::Lead`].
+pub const LEAD_FALLBACK_WEIGHT: f64 = 0.25;
 
 /// Linear interpolation weights of `v` on the ascending grid `xs`: (i, j, t) with value =
 /// (1 − t)·y_i + t·y_j, clamped at the ends.
@@ -493,6 +512,38 @@ impl Calibration {
                     rules.push(Rule::all(&clauses, "adhesion", c));
                 }
             }
+            Combination::Lead => {
+                let lead = trusted.iter().copied().max_by(|a, b| {
+                    a.training_accuracy
+                        .total_cmp(&b.training_accuracy)
+                        .then(b.weight.total_cmp(&a.weight))
+                });
+                if let Some(lead) = lead {
+                    for (ci, c) in self.classes.iter().enumerate() {
+                        let low = self.is_low(ci);
+                        let group: Vec<&str> = self
+                            .classes
+                            .iter()
+                            .enumerate()
+                            .filter(|(k, _)| self.is_low(*k) == low)
+                            .map(|(_, n)| n.as_str())
+                            .collect();
+                        let mut ops = vec![Antecedent::is(lead.method.name(), c)];
+                        for m in trusted.iter().filter(|m| m.method != lead.method) {
+                            ops.push(Antecedent::Or(
+                                group
+                                    .iter()
+                                    .map(|g| Antecedent::is(m.method.name(), g))
+                                    .collect(),
+                            ));
+                        }
+                        rules.push(Rule::new(Antecedent::And(ops), "adhesion", c));
+                        let mut fallback = Rule::all(&[(lead.method.name(), c.as_str())], "adhesion", c);
+                        fallback.weight = LEAD_FALLBACK_WEIGHT;
+                        rules.push(fallback);
+                    }
+                }
+            }
             Combination::Any => {
                 for m in &trusted {
                     for c in &self.classes {
@@ -552,6 +603,9 @@ pub struct FitSettings {
     /// A method whose training accuracy alone is below this (0 … 1) gets weight 0 and
     /// stays out of the rules (it is still computed and reported).
     pub min_accuracy: f64,
+    /// Choose the methods in the rules and the combination by greedy forward selection
+    /// on the training samples' fused accuracy (see [`Calibration::fit`]).
+    pub select_rules: bool,
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -613,6 +667,7 @@ impl Calibration {
             speeds_mps: speeds.clone(),
             noise_floor_log10: noise_floor_log10.clone(),
             combination: Combination::All,
+            fused_training_accuracy: 0.0,
             methods: Vec::new(),
         };
         let mut methods = Vec::new();
@@ -739,9 +794,123 @@ impl Calibration {
             speeds_mps: speeds,
             noise_floor_log10,
             combination: Combination::All,
+            fused_training_accuracy: 0.0,
             methods,
         };
         cal.check()?;
+        if settings.select_rules {
+            return cal.select_rules(samples);
+        }
         Ok(cal)
+    }
+
+    /// The fused class of one training sample under this calibration (all methods whose
+    /// inputs the sample has), or `None` when no rule fires.
+    fn fused_class(&self, system: &FuzzySystem, used: &[&MethodCalibration], s: &TrainingSample) -> Option<usize> {
+        let k = self.classes.len();
+        let mut centres = vec![0.0; k];
+        let mut inputs = Vec::with_capacity(used.len());
+        for m in used {
+            let u = match m.method {
+                Method::Imm => s.imm.as_deref().map_or(f64::NAN, expected_class),
+                Method::Bank => s.bank.map_or(f64::NAN, |b| b as f64),
+                other => {
+                    let x = self.method_value(other, &s.indicators, s.speed_mps);
+                    m.centres_into(&self.speeds_mps, s.speed_mps, s.indicators.excitation, &mut centres);
+                    class_coordinate(&centres, x)
+                }
+            };
+            if !u.is_finite() {
+                if m.weight > 0.0 {
+                    return None;
+                }
+                inputs.push(0.0);
+            } else {
+                inputs.push(u);
+            }
+        }
+        let out = system.infer(&inputs).ok()?;
+        out.crisp.map(|c| c.round().clamp(0.0, (k - 1) as f64) as usize)
+    }
+
+    /// Fused accuracy on training samples (samples where no rule fires count as wrong).
+    ///
+    /// # Errors
+    /// An invalid rule base (no method with nonzero weight).
+    pub fn training_accuracy(&self, samples: &[TrainingSample]) -> Result<f64, FusionError> {
+        let used: Vec<&MethodCalibration> = self.methods.iter().collect();
+        let system = self.fuzzy_system(&used)?;
+        let mut hits = 0usize;
+        for s in samples {
+            hits += usize::from(self.fused_class(&system, &used, s) == Some(s.class));
+        }
+        Ok(hits as f64 / samples.len().max(1) as f64)
+    }
+
+    /// Chooses the rule base on the training samples: greedy forward selection of the
+    /// methods (among those above the accuracy threshold, best single method first),
+    /// adding a method only while the fused training accuracy rises, for `All` and `Any`,
+    /// and `Lead` over every method above the threshold; of those within
+    /// [`SELECTION_TOLERANCE`] of the best, the one with the most methods is kept. Methods left out get weight 0 (they
+    /// are still computed and reported).
+    fn select_rules(mut self, samples: &[TrainingSample]) -> Result<Self, FusionError> {
+        let candidates: Vec<usize> = {
+            let mut c: Vec<usize> = (0..self.methods.len())
+                .filter(|&i| self.methods[i].weight > 0.0)
+                .collect();
+            c.sort_by(|&a, &b| {
+                self.methods[b]
+                    .training_accuracy
+                    .total_cmp(&self.methods[a].training_accuracy)
+            });
+            c
+        };
+        let weights: Vec<f64> = self.methods.iter().map(|m| m.weight).collect();
+        let mut tried: Vec<(f64, Combination, Vec<usize>)> = Vec::new();
+        for comb in [Combination::All, Combination::Any] {
+            self.combination = comb;
+            let mut chosen: Vec<usize> = Vec::new();
+            let mut acc = 0.0;
+            for &c in &candidates {
+                let mut trial = chosen.clone();
+                trial.push(c);
+                for (i, m) in self.methods.iter_mut().enumerate() {
+                    m.weight = if trial.contains(&i) { weights[i] } else { 0.0 };
+                }
+                let a = self.training_accuracy(samples)?;
+                if chosen.is_empty() || a > acc {
+                    chosen = trial;
+                    acc = a;
+                }
+            }
+            tried.push((acc, comb, chosen));
+        }
+        // The lead rule base over every trusted method.
+        self.combination = Combination::Lead;
+        for (i, m) in self.methods.iter_mut().enumerate() {
+            m.weight = if candidates.contains(&i) { weights[i] } else { 0.0 };
+        }
+        tried.push((self.training_accuracy(samples)?, Combination::Lead, candidates.clone()));
+        // Among the rule bases within SELECTION_TOLERANCE of the best training accuracy,
+        // the one using the most methods (more independent evidence: a failure of one
+        // method is less likely to pass unnoticed); ties in order of trial.
+        let top = tried.iter().map(|t| t.0).fold(f64::NEG_INFINITY, f64::max);
+        let best = tried
+            .iter()
+            .filter(|t| t.0 >= top - SELECTION_TOLERANCE)
+            .fold(None::<&(f64, Combination, Vec<usize>)>, |b, t| match b {
+                Some(b) if b.2.len() >= t.2.len() => Some(b),
+                _ => Some(t),
+            })
+            .cloned();
+        if let Some((acc, comb, chosen)) = best {
+            self.combination = comb;
+            for (i, m) in self.methods.iter_mut().enumerate() {
+                m.weight = if chosen.contains(&i) { weights[i] } else { 0.0 };
+            }
+            self.fused_training_accuracy = acc;
+        }
+        self.check()?;
+        Ok(self)
     }
 }
