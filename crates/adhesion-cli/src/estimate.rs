@@ -8,6 +8,12 @@
 //! rows; a row whose step differs is refused with its line number); an empty or NaN sensor
 //! cell is a gap: the filter skips that sample's measurement update and keeps predicting
 //! (documented in the estimator crate); an infinite value is refused.
+//!
+//! Plausibility (cheap unit checks, one comparison per cell): an accelerometer beyond
+//! ±[`MAX_ACCEL_MPS2`] (≈ 100 g), a gyro beyond ±[`MAX_GYRO_RADPS`] (≈ 2000 °/s, the
+//! widest common MEMS range) or a `speed_mps` beyond ±[`MAX_SPEED_MPS`] (the toolkit's
+//! speed range; a km/h column trips it above 100 km/h) is refused with the line, the
+//! column and the likely cause.
 
 use crate::args::float_in;
 use crate::output::{Output, OutputTarget};
@@ -23,6 +29,31 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 use vehicle_dynamics::{Vehicle, VehicleParams, sensor_column_names};
+
+/// Largest accepted |accelerometer value| [m/s²] (≈ 100 g).
+pub const MAX_ACCEL_MPS2: f64 = 1000.0;
+/// Largest accepted |gyro value| [rad/s] (≈ 2000 °/s).
+pub const MAX_GYRO_RADPS: f64 = 35.0;
+/// Largest accepted |speed_mps| [m/s] (the range of `simulate --speed`).
+pub const MAX_SPEED_MPS: f64 = 100.0;
+
+/// The plausible magnitude limit of a sensor column and the likely cause of exceeding it
+/// (see the module docs); `None` for a column without a limit.
+fn magnitude_limit(column: &str) -> Option<(f64, &'static str)> {
+    if column.ends_with("_mps2") {
+        Some((
+            MAX_ACCEL_MPS2,
+            "m/s² expected: is the column in mm/s² or raw counts?",
+        ))
+    } else if column.ends_with("_radps") {
+        Some((
+            MAX_GYRO_RADPS,
+            "rad/s expected: is the column in mrad/s, deg/s or raw counts?",
+        ))
+    } else {
+        None
+    }
+}
 
 /// Arguments of `estimate`.
 #[derive(Debug, Args)]
@@ -318,11 +349,25 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     }
     let t0 = first[0].1[0];
     let dt = first[1].1[0] - t0;
+    if !t0.is_finite() {
+        bail!(
+            "{name}: line {}, column 'time_s': {t0} is not a finite time",
+            first[0].0
+        );
+    }
     if !(dt.is_finite() && dt > 0.0) {
         bail!(
             "{name}: line {}: time_s must increase (got {} after {t0})",
             first[1].0,
             first[1].1[0]
+        );
+    }
+    let rate = 1.0 / dt;
+    if !(10.0..=2000.0).contains(&rate) {
+        bail!(
+            "{name}: lines {} and {}: sample rate {rate} Hz (time step {dt} s) is outside the accepted range [10, 2000] Hz (is time_s in ms?)",
+            first[0].0,
+            first[1].0
         );
     }
     let gains = Arc::new(build_gains(
@@ -362,6 +407,8 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     let mut prev_t = t0 - dt;
     let tol = (1e-6 * dt).max(1e-9);
     let mut sensors = [0.0; 14];
+    let limits: [(f64, &str); 14] =
+        std::array::from_fn(|k| magnitude_limit(&sensor_names[k]).unwrap_or((f64::INFINITY, "")));
     let settle_from = t0 + args.settle;
     let emit = |t: f64,
                 passv: &[f64],
@@ -379,7 +426,10 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
                       out: &mut Output|
      -> Result<()> {
         let t = vals[0];
-        if !t.is_finite() || ((t - prev_t) - dt).abs() > tol.max(1e-9 * t.abs()) {
+        if !t.is_finite() {
+            bail!("{name}: line {line}, column 'time_s': {t} is not a finite time");
+        }
+        if ((t - prev_t) - dt).abs() > tol.max(1e-9 * t.abs()) {
             bail!(
                 "{name}: line {line}: non-uniform time step ({t} s after {prev_t} s; the sample interval is {dt} s)"
             );
@@ -393,6 +443,22 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
                     sensor_names[k]
                 );
             }
+            if v.abs() > limits[k].0 {
+                bail!(
+                    "{name}: line {line}, column '{}': {v} is beyond ±{} ({})",
+                    sensor_names[k],
+                    limits[k].0,
+                    limits[k].1
+                );
+            }
+        }
+        if let Some(i) = speed_pos
+            && passv[i].abs() > MAX_SPEED_MPS
+        {
+            bail!(
+                "{name}: line {line}, column 'speed_mps': {} m/s is beyond ±{MAX_SPEED_MPS} m/s (is the column in km/h?)",
+                passv[i]
+            );
         }
         if sensors.iter().any(|v| v.is_nan()) {
             gaps += 1;

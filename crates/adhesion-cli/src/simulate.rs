@@ -249,7 +249,11 @@ pub fn resolve(args: &SimulateArgs) -> Result<Resolved> {
     if let Some(l) = args.creep_law {
         file.creep_law = l;
     }
-    resolve_file(file)
+    match &args.scenario {
+        Some(p) => resolve_file(file)
+            .with_context(|| format!("in scenario file {} (with the flags given)", p.display())),
+        None => resolve_file(file),
+    }
 }
 
 /// Loads the files a (path-resolved) scenario file names and validates it.
@@ -369,7 +373,16 @@ pub fn format_row(s: &Sample, names: &[String], line: &mut String) {
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let resolved = resolve(args)?;
     let sc = &resolved.scenario;
-    let sim = Simulation::new(sc).context("simulation")?;
+    let sim = Simulation::new(sc).map_err(|e| {
+        // A measured profile too short for the run: name its file.
+        let origin = match (&e, &resolved.file.irregularity.file) {
+            (vehicle_dynamics::VehicleError::IrregularityTooShort { .. }, Some(f)) => {
+                format!("in irregularity file {f}")
+            }
+            _ => "simulation".to_string(),
+        };
+        anyhow::Error::new(e).context(origin)
+    })?;
     let target = OutputTarget::parse(&args.output);
     let mut out = Output::open(&target)?;
     let mut line = String::with_capacity(2048);

@@ -4,11 +4,60 @@
 //! Rules (the file-format contract in `docs/file-formats.md`): comma separated, one header
 //! row, `time_s` first for time series; a UTF-8 byte-order mark is ignored; cells are
 //! parsed as f64 (`nan`/`inf` are accepted by the parser and then refused or handled by the
-//! caller's policy); a row with the wrong number of cells is an error naming its line.
+//! caller's policy); a row with the wrong number of cells is an error naming its line; a
+//! line longer than [`MAX_LINE_BYTES`] is refused (a binary file or a file without line
+//! breaks would otherwise be buffered whole).
 
 use anyhow::{Context, Result, bail};
 use std::fs::File;
 use std::io::{self, BufReader, Read};
+
+/// The longest line accepted, in bytes (1 MiB). The widest file of the toolkit (the
+/// simulate CSV, 67 columns) has lines of about 1.5 kB.
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// A reader that fails with [`io::ErrorKind::InvalidData`] once a line exceeds
+/// [`MAX_LINE_BYTES`], so that memory stays bounded whatever the input. One `memchr`-like
+/// scan per chunk read; no allocation.
+struct LineLimit<R> {
+    inner: R,
+    /// Bytes since the last line break.
+    run: usize,
+    /// 1-based number of the current line.
+    line: u64,
+}
+
+impl<R: Read> Read for LineLimit<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        let chunk = &buf[..n];
+        // Counting is vectorised by the compiler; the last break is near the chunk's end.
+        let breaks = chunk.iter().filter(|&&b| b == b'\n').count();
+        // Lines inside one chunk are shorter than the chunk (the CSV reader's buffer, a few
+        // KiB); the first segment continues the line of the previous chunk.
+        if let Some(first) = chunk.iter().position(|&b| b == b'\n') {
+            self.run += first;
+        }
+        match chunk.iter().rposition(|&b| b == b'\n') {
+            Some(_) if self.run > MAX_LINE_BYTES => {}
+            Some(i) => {
+                self.run = n - i - 1;
+                self.line += breaks as u64;
+            }
+            None => self.run += n,
+        }
+        if self.run > MAX_LINE_BYTES {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!(
+                    "line {} is longer than {MAX_LINE_BYTES} bytes: not a CSV file of this toolkit (binary data, or no line breaks?)",
+                    self.line
+                ),
+            ));
+        }
+        Ok(n)
+    }
+}
 
 /// Where CSV comes from: a file, or standard input for `-`.
 pub fn open_source(path: &str) -> Result<(Box<dyn Read>, String)> {
@@ -57,9 +106,14 @@ impl ColumnReader {
             .has_headers(true)
             .flexible(false)
             .trim(csv::Trim::All)
-            .from_reader(src);
+            .from_reader(Box::new(LineLimit {
+                inner: src,
+                run: 0,
+                line: 1,
+            }) as Box<dyn Read>);
         let headers: Vec<String> = reader
             .headers()
+            .map_err(|e| csv_error(&name, e))
             .with_context(|| format!("{name}: cannot read the header row"))?
             .iter()
             .enumerate()
@@ -74,10 +128,19 @@ impl ColumnReader {
         if headers.is_empty() || (headers.len() == 1 && headers[0].is_empty()) {
             bail!("{name}: empty file (no header row)");
         }
-        if headers.len() == 1 && headers[0].contains(';') {
-            bail!(
-                "{name}: the header has one column containing ';' — the file must be comma separated"
-            );
+        if headers.len() == 1 {
+            for (d, what) in [
+                (';', "semicolon"),
+                ('\t', "tab"),
+                ('|', "'|'"),
+                (' ', "space"),
+            ] {
+                if headers[0].contains(d) {
+                    bail!(
+                        "{name}: the header has one column containing {what}s — the file must be comma separated"
+                    );
+                }
+            }
         }
         for (i, h) in headers.iter().enumerate() {
             if headers[..i].contains(h) {
@@ -117,18 +180,10 @@ impl ColumnReader {
     /// Reads the next row into `out` (one value per wanted column). Returns the 1-based
     /// line number of the row, or `None` at the end. Does not allocate per row.
     pub fn next_row(&mut self, out: &mut [f64]) -> Result<Option<u64>> {
-        let more = self.reader.read_record(&mut self.record).map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line());
-            match e.kind() {
-                csv::ErrorKind::UnequalLengths {
-                    expected_len, len, ..
-                } => anyhow::anyhow!(
-                    "{}: line {line} has {len} cells, the header has {expected_len}",
-                    self.name
-                ),
-                _ => anyhow::anyhow!("{}: line {line}: {e}", self.name),
-            }
-        })?;
+        let more = self
+            .reader
+            .read_record(&mut self.record)
+            .map_err(|e| csv_error(&self.name, e))?;
         if !more {
             return Ok(None);
         }
@@ -170,6 +225,30 @@ impl ColumnReader {
     /// The raw text of a column in the current row (e.g. a condition label).
     pub fn text(&self, column: usize) -> &str {
         self.record.get(column).unwrap_or("")
+    }
+}
+
+/// A CSV error as a message naming the source and the line (an I/O error keeps its kind,
+/// so that a broken pipe is still recognised).
+fn csv_error(name: &str, e: csv::Error) -> anyhow::Error {
+    let line = e.position().map(csv::Position::line);
+    match (e.kind(), line) {
+        (
+            csv::ErrorKind::UnequalLengths {
+                expected_len, len, ..
+            },
+            Some(line),
+        ) => anyhow::anyhow!(
+            "{name}: line {line} has {len} cells, the header has {expected_len} (a truncated or malformed row)"
+        ),
+        (csv::ErrorKind::Io(_), _) => match e.into_kind() {
+            csv::ErrorKind::Io(io) => {
+                anyhow::Error::new(io).context(format!("{name}: cannot read"))
+            }
+            _ => anyhow::anyhow!("{name}: cannot read"),
+        },
+        (_, Some(line)) => anyhow::anyhow!("{name}: line {line}: {e}"),
+        (_, None) => anyhow::anyhow!("{name}: {e}"),
     }
 }
 

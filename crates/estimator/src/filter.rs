@@ -38,6 +38,11 @@
 //! current state (the prediction) and the state is propagated open loop, `x̂ ← Φ x̂`. Values of sensors not in the
 //! layout are ignored (they may be NaN). The filter re-converges within its settling
 //! time (~0.5 s) once samples are whole again.
+//!
+//! Absurd but finite values (e.g. 1e300) cannot make the state non-finite: a measurement
+//! update whose result overflows is skipped like a gap, and a prediction that overflows
+//! (only reachable from a state near `f64::MAX`) restarts the filter from the zero state.
+//! The state, and so every estimate, stays finite whatever the input.
 
 use std::sync::Arc;
 
@@ -422,7 +427,8 @@ impl Estimator {
         self.samples
     }
 
-    /// Samples whose measurement update was skipped (a NaN/inf enabled sensor).
+    /// Samples whose measurement update was skipped (a NaN/inf enabled sensor, or an
+    /// update that would have overflowed).
     #[must_use]
     pub fn skipped_updates(&self) -> u64 {
         self.skipped
@@ -471,17 +477,24 @@ impl Estimator {
                 };
                 *o = dot(&u[r * w..(r + 1) * w], &self.z);
             }
-            self.z[..n].copy_from_slice(&self.out[..n]);
-            channels.copy_from_slice(&self.out[n..n + N_CHANNELS]);
-        } else {
-            self.skipped += 1;
-            channels.copy_from_slice(&self.z[FORCE_STATE0..FORCE_STATE0 + N_CHANNELS]);
-            for r in 0..n {
-                self.out[r] = dot(&g.predict[r * n..(r + 1) * n], &self.z[..n]);
+            if self.out.iter().all(|v| v.is_finite()) {
+                self.z[..n].copy_from_slice(&self.out[..n]);
+                channels.copy_from_slice(&self.out[n..n + N_CHANNELS]);
+                return true;
             }
-            self.z[..n].copy_from_slice(&self.out[..n]);
+            // Overflow from absurd values: treated as a gap below.
         }
-        whole
+        self.skipped += 1;
+        channels.copy_from_slice(&self.z[FORCE_STATE0..FORCE_STATE0 + N_CHANNELS]);
+        for r in 0..n {
+            self.out[r] = dot(&g.predict[r * n..(r + 1) * n], &self.z[..n]);
+        }
+        if self.out[..n].iter().all(|v| v.is_finite()) {
+            self.z[..n].copy_from_slice(&self.out[..n]);
+        } else {
+            self.z[..n].iter_mut().for_each(|v| *v = 0.0);
+        }
+        false
     }
 
     /// Batch API: one estimate per input row, written into `out` (same length). No
@@ -650,7 +663,12 @@ impl FixedLagSmoother {
                 *nu = if whole { y - dot(c_row, x) } else { 0.0 };
             }
         }
-        self.filter.update_channels(sensors, &mut post);
+        if !self.filter.update_channels(sensors, &mut post) {
+            // Skipped (a gap, or an update that would overflow): no innovation.
+            self.innovations[slot * m..(slot + 1) * m]
+                .iter_mut()
+                .for_each(|v| *v = 0.0);
+        }
         self.posteriors[slot] = post;
         let len = self.lag + 1;
         self.head = (self.head + 1) % len;

@@ -48,7 +48,7 @@ pub enum VehicleError {
     Irregularity(String),
     /// A measured irregularity profile does not cover the distance the run needs.
     #[error(
-        "irregularity profile covers {have_from_m} m to {have_to_m} m, but the run needs {need_from_m} m to {need_to_m} m (all wheelsets over the whole run)"
+        "irregularity profile covers {have_from_m} m to {have_to_m} m, but the run needs {need_from_m} m to {need_to_m} m (all wheelsets over the whole run); distance_m is in metres (a column in km looks 1000 times too short)"
     )]
     IrregularityTooShort {
         /// Profile start [m].

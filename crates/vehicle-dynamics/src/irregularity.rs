@@ -81,6 +81,9 @@ pub struct TrackProfile {
     values_m: Vec<f64>,
 }
 
+/// The largest resampled grid of a measured profile (2·10⁷ points, 160 MB).
+pub const MAX_PROFILE_POINTS: usize = 20_000_000;
+
 impl TrackProfile {
     /// A seeded ERRI B176 realisation covering at least `from_m`..`to_m` (distance along
     /// the track, m; negative distances are behind the start, where the trailing wheelsets
@@ -156,7 +159,16 @@ impl TrackProfile {
         gaps.sort_by(f64::total_cmp);
         let dx = gaps[gaps.len() / 2].clamp(0.005, 0.5);
         let (x0, x1) = (distance_m[0], distance_m[distance_m.len() - 1]);
-        let n = ((x1 - x0) / dx).floor() as usize + 1;
+        // Bound the grid (memory) before allocating it: 2·10⁷ points is 160 MB, 100 km at
+        // the finest 5 mm spacing or 10 000 km at 0.5 m.
+        let points = (x1 - x0) / dx;
+        if points.is_nan() || points >= MAX_PROFILE_POINTS as f64 {
+            return Err(VehicleError::Irregularity(format!(
+                "the profile spans {} m at a median spacing of {dx} m: more than {MAX_PROFILE_POINTS} grid points (distances in mm? or far fewer points than the span needs?)",
+                x1 - x0
+            )));
+        }
+        let n = points.floor() as usize + 1;
         let mut values = Vec::with_capacity(n);
         let mut j = 0;
         for k in 0..n {
