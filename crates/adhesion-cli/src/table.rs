@@ -25,12 +25,40 @@ struct LineLimit<R> {
     run: usize,
     /// 1-based number of the current line.
     line: u64,
+    /// The previous chunk ended in a carriage return.
+    cr_pending: bool,
+}
+
+impl<R> LineLimit<R> {
+    fn lone_cr(&self) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "near line {}: a carriage return without a line feed (old Mac line endings?); use LF or CRLF line ends",
+                self.line
+            ),
+        )
+    }
 }
 
 impl<R: Read> Read for LineLimit<R> {
     fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
         let n = self.inner.read(buf)?;
         let chunk = &buf[..n];
+        // A carriage return not followed by a line feed (classic Mac line endings) would
+        // be read as a line end that line numbers do not count: refused.
+        if chunk.contains(&b'\r') {
+            let lone = chunk
+                .iter()
+                .enumerate()
+                .any(|(i, &b)| b == b'\r' && chunk.get(i + 1).is_some_and(|&c| c != b'\n'));
+            if lone || (self.cr_pending && chunk.first() != Some(&b'\n')) {
+                return Err(self.lone_cr());
+            }
+            self.cr_pending = chunk.last() == Some(&b'\r');
+        } else if std::mem::take(&mut self.cr_pending) && n > 0 && chunk[0] != b'\n' {
+            return Err(self.lone_cr());
+        }
         // Counting is vectorised by the compiler; the last break is near the chunk's end.
         let breaks = chunk.iter().filter(|&&b| b == b'\n').count();
         // Lines inside one chunk are shorter than the chunk (the CSV reader's buffer, a few
@@ -110,6 +138,7 @@ impl ColumnReader {
                 inner: src,
                 run: 0,
                 line: 1,
+                cr_pending: false,
             }) as Box<dyn Read>);
         let headers: Vec<String> = reader
             .headers()

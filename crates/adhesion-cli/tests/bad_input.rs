@@ -832,3 +832,117 @@ fn writing_to_dev_null_keeps_the_device() {
         .collect();
     assert!(left.is_empty());
 }
+
+/// Fuzzing found (csv_table, crash-839904d3): a lone carriage return ended a row without
+/// advancing the line count, so messages named the wrong line. Now refused.
+#[test]
+fn regression_lone_carriage_returns_are_refused() {
+    let cr = sensors().replace('\n', "\r");
+    estimate_refuses(
+        "cr-only",
+        cr.as_bytes(),
+        &[],
+        &["carriage return without a line feed"],
+    );
+    // CRLF stays accepted and gives the same estimates.
+    let plain = estimate_stdout(sensors().as_bytes());
+    let crlf = estimate_stdout(sensors().replace('\n', "\r\n").as_bytes());
+    assert!(crlf.0, "{}", crlf.2);
+    assert_eq!(plain.1, crlf.1);
+}
+
+/// CPU time (user + system, clock ticks) of a process, from /proc/<pid>/stat.
+fn cpu_ticks(pid: u32) -> u64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let f: Vec<&str> = rest.split(' ').collect();
+    // Fields 14 and 15 of stat (utime, stime) are 12 and 13 after the command name.
+    f[11].parse::<u64>().unwrap() + f[12].parse::<u64>().unwrap()
+}
+
+#[test]
+fn stalled_stdin_does_not_busy_loop() {
+    let mut child = cli()
+        .args(["estimate", "-q", "--input", "-", "--output", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let text = sensors().to_string();
+    let (head, tail) = text.split_at(text.match_indices('\n').nth(20).unwrap().0 + 1);
+    let (head, tail) = (head.to_string(), tail.to_string());
+    let pid = child.id();
+    let feeder = std::thread::spawn(move || {
+        stdin.write_all(head.as_bytes()).unwrap();
+        stdin.flush().unwrap();
+        // Let the process start up and block on the pipe, then measure a 1-s stall.
+        std::thread::sleep(std::time::Duration::from_millis(700));
+        let before = cpu_ticks(pid);
+        std::thread::sleep(std::time::Duration::from_secs(1));
+        let stalled = cpu_ticks(pid) - before;
+        stdin.write_all(tail.as_bytes()).unwrap();
+        stalled
+    });
+    let out = child.wait_with_output().unwrap();
+    let stalled = feeder.join().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).lines().count(),
+        sensors().lines().count()
+    );
+    // 100 ticks per second: a busy loop would use ~100; a blocked read uses 0. Two ticks
+    // allow for a stray wake-up on a loaded machine.
+    assert!(stalled <= 2, "{stalled} ticks of CPU during a 1-s stall");
+}
+
+/// A reader that goes away (`| head -1`): the command ends quietly with success.
+fn quiet_on_broken_pipe(args: &[&str], input: Option<&Path>) {
+    let mut cmd = cli();
+    cmd.args(args);
+    if let Some(p) = input {
+        cmd.arg("--input").arg(p);
+    }
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = [0u8; 16];
+    std::io::Read::read_exact(&mut stdout, &mut first).unwrap();
+    drop(stdout);
+    let out = child.wait_with_output().unwrap();
+    let err = stderr(&out);
+    assert!(out.status.success(), "{args:?}: {err}");
+    assert!(err.is_empty(), "{args:?}: not quiet: {err}");
+}
+
+#[test]
+fn broken_pipe_on_stdout_ends_quietly() {
+    let d = scratch("broken-pipe");
+    let input = d.join("in.csv");
+    // A long enough input that the output overflows the pipe buffer.
+    let long = cli()
+        .args(["simulate", "--duration", "20", "-q", "--output"])
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert!(long.status.success(), "{}", stderr(&long));
+    quiet_on_broken_pipe(&["simulate", "--duration", "20", "-q"], None);
+    quiet_on_broken_pipe(&["estimate", "-q"], Some(&input));
+    quiet_on_broken_pipe(
+        &[
+            "analyze",
+            "psd",
+            "--column",
+            "ws1_acc_lat_mps2",
+            "--segment",
+            "0.5",
+            "-q",
+        ],
+        Some(&input),
+    );
+    quiet_on_broken_pipe(&["creep-curve", "--points", "100000"], None);
+}

@@ -557,7 +557,8 @@ pub fn r_squared(truth: &[f64], estimate: &[f64]) -> f64 {
 /// each) are precomputed; a sample costs `8·m·N` multiply–adds and the output comes
 /// `N` samples late. Samples whose update was skipped (NaN policy) contribute `ν = 0`
 /// (exact for the filter, an approximation for the smoother, whose covariances would
-/// grow there). Whatever the gains' [`Discretisation`], the smoother runs the
+/// grow there). A smoothed value that would overflow (absurd finite inputs) is replaced
+/// by the filtered one, so every output is finite. Whatever the gains' [`Discretisation`], the smoother runs the
 /// steady-state discrete filter (its RTS form needs `P⁺`, `P⁻`).
 #[derive(Debug, Clone)]
 pub struct FixedLagSmoother {
@@ -694,7 +695,13 @@ impl FixedLagSmoother {
                 *c += dot(row, nu);
             }
         }
-        Estimate::from_channels(&ch)
+        if ch.iter().all(|v| v.is_finite()) {
+            Estimate::from_channels(&ch)
+        } else {
+            // Absurd (finite) innovations overflowed the correction: the filter's own
+            // estimate, finite by construction, stands in.
+            Estimate::from_channels(&self.posteriors[base])
+        }
     }
 
     /// Batch API: smoothed estimates aligned with `rows` (the last `lag` samples are
