@@ -46,7 +46,10 @@ pub fn csv_table(data: &[u8]) {
     let (mut time, mut lines) = (Vec::new(), Vec::new());
     let mut last_line = 0;
     while let Ok(Some(line)) = r.next_row(&mut row) {
-        assert!(line > last_line, "line numbers must increase (got {line} after {last_line})");
+        assert!(
+            line > last_line,
+            "line numbers must increase (got {line} after {last_line})"
+        );
         last_line = line;
         let _ = r.numbers_at(&extra, &mut more);
         let _ = r.text(extra.first().copied().unwrap_or(usize::MAX));
@@ -80,7 +83,10 @@ pub fn irregularity_csv(data: &[u8]) {
     for k in 0..=16 {
         let s = a - 1.0 + (b - a + 2.0) * f64::from(k) / 16.0;
         let v = p.at(s);
-        assert!(v.is_finite() && v.abs() <= bound, "at({s}) = {v}, bound {bound}");
+        assert!(
+            v.is_finite() && v.abs() <= bound,
+            "at({s}) = {v}, bound {bound}"
+        );
     }
     let _ = p.check_covers(a, b);
 }
@@ -111,7 +117,11 @@ pub fn toml_loaders(data: &[u8]) {
     let mut set = AdhesionSet::presets();
     let before = set.names().len();
     if set.merge_toml(text).is_err() {
-        assert_eq!(set.names().len(), before, "a refused file must not half-merge");
+        assert_eq!(
+            set.names().len(),
+            before,
+            "a refused file must not half-merge"
+        );
     }
 }
 

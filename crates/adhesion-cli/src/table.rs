@@ -134,6 +134,10 @@ impl ColumnReader {
             .has_headers(true)
             .flexible(false)
             .trim(csv::Trim::All)
+            // Only LF ends a row: with the default (CR, LF or CRLF) the reader reports
+            // every row after a CRLF one line early. The CR of CRLF is trimmed with the
+            // cell; a lone CR is refused by LineLimit.
+            .terminator(csv::Terminator::Any(b'\n'))
             .from_reader(Box::new(LineLimit {
                 inner: src,
                 run: 0,

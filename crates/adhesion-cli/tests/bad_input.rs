@@ -851,6 +851,19 @@ fn regression_lone_carriage_returns_are_refused() {
     assert_eq!(plain.1, crlf.1);
 }
 
+/// Fuzzing found (csv_table, crash-9f05e90e): with CRLF line ends every row after the
+/// header was reported one line early. The line named must be the line in the file.
+#[test]
+fn regression_crlf_line_numbers_are_exact() {
+    let text = with_cell(19, col("ws3_acc_lat_mps2"), "abc").replace('\n', "\r\n");
+    estimate_refuses(
+        "crlf-line",
+        text.as_bytes(),
+        &[],
+        &["line 21, column 'ws3_acc_lat_mps2': 'abc' is not a number"],
+    );
+}
+
 /// CPU time (user + system, clock ticks) of a process, from /proc/<pid>/stat.
 fn cpu_ticks(pid: u32) -> u64 {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();

@@ -462,6 +462,60 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    /// Extends `laws_are_odd_and_bounded` to the whole parameter space and to creepages
+    /// from 1e-9 to 10 in any direction, on contacts of any load: the Polach force is odd,
+    /// opposes the creepage (F·ξ ≤ 0: creep forces only dissipate), and is bounded by the
+    /// friction at the actual slip velocity, |F| ≤ μ(s·V)·Q ≤ μ0·Q (not only by μ0·Q:
+    /// with falling friction the bound tightens). Proof of the bound: with
+    /// k_S ≤ k_A, x/(1 + x²) + arctan(k_S/k_A·x) ≤ x/(1 + x²) + arctan x, which increases
+    /// to π/2. The linear Kalker law is odd and opposes the creepage but is unbounded.
+    #[test]
+    fn laws_are_odd_opposing_and_bounded_by_the_slip_friction(
+        log_s in -9.0f64..1.0, angle in 0.0f64..std::f64::consts::TAU, v in 0.0f64..100.0,
+        ka in 0.01f64..1.0, ks_frac in 0.01f64..1.0, mu0 in 0.01f64..2.0,
+        a_ratio in 0.0f64..1.0, decay in 0.0f64..100.0, load in 1e3f64..2e5,
+    ) {
+        let base = reference_contact();
+        let contact = Contact::with_coefficients(
+            load,
+            ContactEllipse::new(6.0e-3, 4.5e-3).unwrap(),
+            8.2e10,
+            *base.kalker(),
+        )
+        .unwrap();
+        let params = PolachParams {
+            k_a: ka,
+            k_s: ka * ks_frac,
+            mu_0: mu0,
+            limit_friction_ratio: a_ratio,
+            friction_decay_s_per_m: decay,
+        };
+        let law = Polach::new(params).unwrap();
+        let s = 10f64.powf(log_s);
+        let cr = Creepage::from_polar(s, angle);
+        let neg = Creepage { longitudinal: -cr.longitudinal, lateral: -cr.lateral };
+        let (f, g) = (law.force(&contact, cr, v), law.force(&contact, neg, v));
+        prop_assert_eq!(f.longitudinal_n, -g.longitudinal_n);
+        prop_assert_eq!(f.lateral_n, -g.lateral_n);
+        prop_assert!(f.magnitude_n().is_finite());
+        let work = f.longitudinal_n * cr.longitudinal + f.lateral_n * cr.lateral;
+        prop_assert!(work <= 0.0, "creep force does work {work} on the creepage");
+        let mu = params.friction(s * v);
+        // 1e-12 relative slack for rounding in the bracket near saturation.
+        prop_assert!(f.magnitude_n() <= mu * load * (1.0 + 1e-12),
+            "|F| = {} > μ(w)·Q = {}", f.magnitude_n(), mu * load);
+        prop_assert!(mu <= mu0 * (1.0 + 1e-15));
+        let lin = LinearKalker::full();
+        let (a, b) = (lin.force(&contact, cr, v), lin.force(&contact, neg, v));
+        prop_assert_eq!(a.longitudinal_n, -b.longitudinal_n);
+        prop_assert_eq!(a.lateral_n, -b.lateral_n);
+        prop_assert!(a.longitudinal_n * cr.longitudinal + a.lateral_n * cr.lateral <= 0.0);
+    }
+}
+
 // ---------------------------------------------------------------- adhesion sets
 
 #[test]
