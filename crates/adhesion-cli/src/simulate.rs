@@ -405,7 +405,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         return Err(e).context(format!("cannot write {}", args.output));
     }
     let elapsed = started.elapsed().as_secs_f64();
-    if let OutputTarget::File(path) = &target {
+    // Sidecars belong next to a regular file, not to a device such as /dev/null.
+    if let OutputTarget::File(path) = &target
+        && !matches!(std::fs::metadata(path), Ok(m) if !m.is_file())
+    {
         write_sidecars(path, &resolved)?;
     }
     out.commit()?;

@@ -132,7 +132,9 @@ impl ColumnReader {
     pub fn from_reader(src: Box<dyn Read>, name: String, wanted: &[&str]) -> Result<Self> {
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
-            .flexible(false)
+            // Row lengths are checked in `next_row` (so that a blank CRLF line, read as one
+            // empty cell, is skipped like a blank LF line).
+            .flexible(true)
             .trim(csv::Trim::All)
             // Only LF ends a row: with the default (CR, LF or CRLF) the reader reports
             // every row after a CRLF one line early. The CR of CRLF is trimmed with the
@@ -213,14 +215,28 @@ impl ColumnReader {
     /// Reads the next row into `out` (one value per wanted column). Returns the 1-based
     /// line number of the row, or `None` at the end. Does not allocate per row.
     pub fn next_row(&mut self, out: &mut [f64]) -> Result<Option<u64>> {
-        let more = self
-            .reader
-            .read_record(&mut self.record)
-            .map_err(|e| csv_error(&self.name, e))?;
-        if !more {
-            return Ok(None);
-        }
-        let line = self.record.position().map_or(0, |p| p.line());
+        let line = loop {
+            let more = self
+                .reader
+                .read_record(&mut self.record)
+                .map_err(|e| csv_error(&self.name, e))?;
+            if !more {
+                return Ok(None);
+            }
+            let line = self.record.position().map_or(0, |p| p.line());
+            let len = self.record.len();
+            if len == self.headers.len() {
+                break line;
+            }
+            if len == 1 && self.record[0].is_empty() {
+                continue; // a blank line (CRLF: its CR was trimmed)
+            }
+            bail!(
+                "{}: line {line} has {len} cells, the header has {} (a truncated or malformed row)",
+                self.name,
+                self.headers.len()
+            );
+        };
         for (slot, &i) in out.iter_mut().zip(&self.indices) {
             let cell = &self.record[i];
             if self.empty_as_nan && cell.is_empty() {

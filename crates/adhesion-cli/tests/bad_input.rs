@@ -825,6 +825,22 @@ fn writing_to_dev_null_keeps_the_device() {
         .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+    // simulate writes no sidecars next to a device.
+    let out = cli()
+        .args([
+            "simulate",
+            "--duration",
+            "0.2",
+            "-q",
+            "--output",
+            "/dev/null",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+    assert!(!Path::new("/dev/null.scenario.toml").exists());
+    assert!(!Path::new("/dev/null.vehicle.toml").exists());
     let left: Vec<_> = std::fs::read_dir("/dev")
         .unwrap()
         .filter_map(|e| e.ok())
@@ -849,6 +865,45 @@ fn regression_lone_carriage_returns_are_refused() {
     let crlf = estimate_stdout(sensors().replace('\n', "\r\n").as_bytes());
     assert!(crlf.0, "{}", crlf.2);
     assert_eq!(plain.1, crlf.1);
+    // Blank lines (LF or CRLF) are skipped alike.
+    let blank_lf = estimate_stdout((sensors().to_string() + "\n\n").as_bytes());
+    let blank_crlf = estimate_stdout((sensors().replace('\n', "\r\n") + "\r\n\r\n").as_bytes());
+    assert!(
+        blank_lf.0 && blank_crlf.0,
+        "{} / {}",
+        blank_lf.2,
+        blank_crlf.2
+    );
+    assert_eq!(blank_lf.1, plain.1);
+    assert_eq!(blank_crlf.1, plain.1);
+}
+
+#[test]
+fn a_symbolic_link_target_is_followed_and_kept() {
+    let d = scratch("symlink");
+    let input = d.join("in.csv");
+    std::fs::write(&input, sensors()).unwrap();
+    let real = d.join("real.csv");
+    std::fs::write(&real, "earlier\n").unwrap();
+    let link = d.join("link.csv");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let out = cli()
+        .args(["estimate", "-q", "--input"])
+        .arg(&input)
+        .arg("--output")
+        .arg(&link)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    let text = std::fs::read_to_string(&real).unwrap();
+    assert_eq!(text.lines().count(), sensors().lines().count());
 }
 
 /// Fuzzing found (csv_table, crash-9f05e90e): with CRLF line ends every row after the
