@@ -254,7 +254,11 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
     if let Some(l) = args.creep_law {
         file.creep_law = l;
     }
-    resolve_file(file)
+    match &args.scenario {
+        Some(p) => resolve_file(file)
+            .with_context(|| format!("in scenario file {} (with the flags given)", p.display())),
+        None => resolve_file(file),
+    }
 }
 
 /// Loads the files a (path-resolved) scenario file names and validates it.
@@ -374,7 +378,16 @@ pub fn format_row(s: &Sample, names: &[String], line: &mut String) {
 pub fn run(args: &SimulateArgs) -> Result<()> {
     let resolved = resolve(args)?;
     let sc = &resolved.scenario;
-    let sim = Simulation::new(sc).context("simulation")?;
+    let sim = Simulation::new(sc).map_err(|e| {
+        // A measured profile too short for the run: name its file.
+        let origin = match (&e, &resolved.file.irregularity.file) {
+            (vehicle_dynamics::VehicleError::IrregularityTooShort { .. }, Some(f)) => {
+                format!("in irregularity file {f}")
+            }
+            _ => "simulation".to_string(),
+        };
+        anyhow::Error::new(e).context(origin)
+    })?;
     let target = OutputTarget::parse(&args.output);
     let mut out = Output::open(&target)?;
     let mut line = String::with_capacity(2048);
@@ -397,7 +410,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         return Err(e).context(format!("cannot write {}", args.output));
     }
     let elapsed = started.elapsed().as_secs_f64();
-    if let OutputTarget::File(path) = &target {
+    // Sidecars belong next to a regular file, not to a device such as /dev/null.
+    if let OutputTarget::File(path) = &target
+        && !matches!(std::fs::metadata(path), Ok(m) if !m.is_file())
+    {
         write_sidecars(path, &resolved)?;
     }
     out.commit()?;
