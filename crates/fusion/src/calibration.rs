@@ -28,8 +28,11 @@
 //! weight; [`Combination::Any`] has one rule per method and class, weighted. A method whose
 //! training accuracy is below the calibration's threshold gets weight 0 and stays out of
 //! the rules (its indicator is still computed and written). The condition is the class
-//! nearest the centroid; the confidence is the aggregated firing strength of that class's
-//! term (0 … 1).
+//! whose output term fired hardest (the first on ties); the confidence is that firing
+//! strength (0 … 1); the centroid is reported alongside (`crisp_class`). (The class
+//! nearest the centroid is not used: with wide memberships the neighbours of an end class
+//! fire too and pull the centroid inwards, so a lone method fully sure of `dry` would
+//! read `wet`.)
 //!
 //! # File format
 //! See `docs/calibration.md` and the bundled `fixtures/calibration/mk3.toml`. Unknown

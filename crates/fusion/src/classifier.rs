@@ -26,7 +26,8 @@ pub const N_METHODS: usize = Method::ALL.len();
 /// One sample's classification.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Classification {
-    /// Class index into the calibration's classes.
+    /// Class index into the calibration's classes: the output term with the largest
+    /// firing strength (first on ties).
     pub condition: usize,
     /// Confidence 0 … 1 (0 while settling).
     pub confidence: f64,
@@ -202,7 +203,12 @@ impl Classifier {
         {
             Some(c) => {
                 let top = (self.centres.len() - 1) as f64;
-                let k = c.round().clamp(0.0, top) as usize;
+                // The class whose term fired hardest (see the calibration module docs:
+                // not the class nearest the centroid, which is biased inwards at the ends).
+                let k = match self.fuzzy_out.strongest_term() {
+                    Some((k, _)) => k,
+                    None => c.round().clamp(0.0, top) as usize,
+                };
                 self.out.condition = k;
                 self.out.crisp = c;
                 self.out.confidence = self.fuzzy_out.term_strengths[k].clamp(0.0, 1.0);
