@@ -118,7 +118,7 @@ fn run_case(
             Some(&s.truth.irregularity_m),
         );
         let mo = tracker.as_mut().map(|t| t.update(&sensors, s.speed_mps));
-        if s.time_s >= a.settle && n % every == 0 {
+        if s.time_s >= a.settle && n.is_multiple_of(every) {
             out.push(TrainingSample {
                 class: case.class,
                 speed_mps: case.speed,

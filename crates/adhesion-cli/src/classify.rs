@@ -49,7 +49,7 @@ pub struct ClassifyArgs {
     /// input's distance_m, looked up at each wheelset.
     #[arg(long, conflicts_with = "track_from_input")]
     pub track: Option<PathBuf>,
-    /// Track-data mode with the alignment from the input's ws1..4_irregularity_true_m
+    /// Track-data mode with the alignment from the input's ws1..4_irregularity_m
     /// columns (a simulated run's track, standing in for a track-recording profile).
     #[arg(long)]
     pub track_from_input: bool,
@@ -104,6 +104,24 @@ pub fn format_row(
     }
 }
 
+/// A row read before the sample interval is known: line, (time, speed), values,
+/// distance, alignment.
+type BufferedRow = (u64, [f64; 2], Vec<f64>, f64, Option<[f64; 4]>);
+
+/// Parses the current row's cells at `idx` into `out`; an empty cell is a gap (NaN), as
+/// for the columns the reader reads itself (`set_empty_as_nan`). Errors name the line and
+/// column.
+fn numbers_or_gaps(r: &ColumnReader, idx: &[usize], out: &mut [f64]) -> Result<()> {
+    for (slot, &i) in out.iter_mut().zip(idx) {
+        if r.text(i).is_empty() {
+            *slot = f64::NAN;
+        } else {
+            r.numbers_at(&[i], std::slice::from_mut(slot))?;
+        }
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &ClassifyArgs) -> Result<()> {
     let cal = load_calibration(&args.classify)?;
@@ -153,11 +171,13 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
             .filter_map(|c| reader.position(c))
             .collect()
     };
+    let value_names: Vec<String> = value_idx
+        .iter()
+        .map(|&i| reader.headers()[i].clone())
+        .collect();
     let dist_idx = reader.position("distance_m");
     let track_idx: Option<Vec<usize>> = if args.track_from_input {
-        let names: Vec<String> = (1..=4)
-            .map(|i| format!("ws{i}_irregularity_true_m"))
-            .collect();
+        let names: Vec<String> = (1..=4).map(|i| format!("ws{i}_irregularity_m")).collect();
         let idx: Option<Vec<usize>> = names.iter().map(|c| reader.position(c)).collect();
         match idx {
             Some(i) => Some(i),
@@ -196,23 +216,23 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     let mut vals = vec![0.0; value_idx.len()];
     let mut trk = [0.0; 4];
     let mut d1 = [0.0];
-    let mut first: Vec<(u64, [f64; 2], Vec<f64>, f64, Option<[f64; 4]>)> = Vec::new();
+    let mut first: Vec<BufferedRow> = Vec::new();
     let read_extra = |r: &ColumnReader,
                       vals: &mut [f64],
                       d1: &mut [f64; 1],
                       trk: &mut [f64; 4]|
      -> Result<(f64, Option<[f64; 4]>)> {
-        r.numbers_at(&value_idx, vals)?;
+        numbers_or_gaps(r, &value_idx, vals)?;
         let d = match dist_idx {
             Some(i) => {
-                r.numbers_at(&[i], d1)?;
+                numbers_or_gaps(r, &[i], d1)?;
                 d1[0]
             }
             None => f64::NAN,
         };
         let t = match &track_idx {
             Some(ix) => {
-                r.numbers_at(ix, trk)?;
+                numbers_or_gaps(r, ix, trk)?;
                 Some(*trk)
             }
             None => None,
@@ -255,6 +275,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     };
     let mut pipe = Pipeline::new(filter, cal.clone(), dt, track_mode, modes)?;
     let classes = cal.classes.clone();
+    let methods_used: Vec<&str> = pipe.classifier().methods_used().map(|m| m.name()).collect();
 
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
     writeln!(out, "{}", header())?;
@@ -281,8 +302,8 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
         check_speed(&format!("{name}: line {line}"), speed)?;
         if let Some((k, _)) = v.iter().enumerate().find(|(_, x)| x.is_infinite()) {
             bail!(
-                "{name}: line {line}: infinite value in input column {}",
-                value_idx[k] + 1
+                "{name}: line {line}, column '{}': infinite value (sensor and estimate values must be finite; leave a cell empty for a gap)",
+                value_names[k]
             );
         }
         prev_t = t;
@@ -349,6 +370,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
         for (c, n) in classes.iter().zip(&counts) {
             let _ = write!(s, " {c} {:.1} %", 100.0 * *n as f64 / total.max(1) as f64);
         }
+        let _ = write!(s, "; methods used: {}", methods_used.join(", "));
         eprintln!("{s}");
     }
     Ok(())

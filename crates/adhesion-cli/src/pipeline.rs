@@ -7,7 +7,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use estimator::Estimate;
 use fusion::{Calibration, Classification, Classifier, ModeModels, ModeTracker, ModeTrackerConfig};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use vehicle_dynamics::{TrackProfile, Vehicle};
 
@@ -67,7 +67,7 @@ pub struct Track {
 impl Track {
     /// Reads a track profile CSV (`distance_m`, `alignment_m`, uniform spacing) for the
     /// vehicle's wheelset offsets.
-    pub fn load(path: &PathBuf, vehicle: &Vehicle) -> Result<Self> {
+    pub fn load(path: &Path, vehicle: &Vehicle) -> Result<Self> {
         let p = path.display().to_string();
         let cols = crate::table::Columns::read(&p, &["distance_m", "alignment_m"])?;
         let profile = TrackProfile::from_samples(cols.get("distance_m"), cols.get("alignment_m"))
@@ -140,7 +140,7 @@ impl Pipeline {
         let e = self.filter.update(sensors, speed_mps);
         hold(&mut self.acc_hold, &sensors[0..4]);
         hold(&mut self.gyro_hold, &sensors[4..8]);
-        let modes = self.modes.as_mut().map(|m| &*m.update(sensors, speed_mps));
+        let modes = self.modes.as_mut().map(|m| m.update(sensors, speed_mps));
         let c = self.classifier.push(
             &e.torque_yaw_nm,
             &self.acc_hold,
