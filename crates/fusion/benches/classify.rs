@@ -19,7 +19,8 @@ fn sample(k: usize) -> ([f64; 4], [f64; 4], [f64; 4], [f64; 14]) {
     let torque = std::array::from_fn(|i| s(19.0, 2000.0, i));
     let acc = std::array::from_fn(|i| s(19.0, 0.3, i));
     let gyro = std::array::from_fn(|i| s(19.0, 0.01, i));
-    let sensors = std::array::from_fn(|i| s(13.0 + 0.7 * i as f64, if i < 4 { 0.3 } else { 0.01 }, i));
+    let sensors =
+        std::array::from_fn(|i| s(13.0 + 0.7 * i as f64, if i < 4 { 0.3 } else { 0.01 }, i));
     (torque, acc, gyro, sensors)
 }
 

@@ -191,7 +191,10 @@ pub enum Combination {
     /// `IF lead IS c AND (m2 IS g1 OR m2 IS g2 …) AND (m3 IS …) THEN c`, where `g1, g2, …`
     /// are the classes of `c`'s group (the low classes, or the others); plus a fallback
     /// `IF lead IS c THEN c` with weight [`LEAD_FALLBACK_WEIGHT`], so that the lead still
-    /// speaks (with low confidence) when the others disagree.
+    /// speaks (with low confidence) when the others disagree; and
+    /// `IF m2 IS c AND m3 IS c AND … THEN c` over the others, so that they overrule the
+    /// lead when they are unanimous (the lead's failure modes, e.g. flange contact for
+    /// the multiple-model filters, are not theirs).
     Lead,
 }
 
@@ -541,9 +544,19 @@ impl Calibration {
                             ));
                         }
                         rules.push(Rule::new(Antecedent::And(ops), "adhesion", c));
-                        let mut fallback = Rule::all(&[(lead.method.name(), c.as_str())], "adhesion", c);
+                        let mut fallback =
+                            Rule::all(&[(lead.method.name(), c.as_str())], "adhesion", c);
                         fallback.weight = LEAD_FALLBACK_WEIGHT;
                         rules.push(fallback);
+                        // The others, unanimous, overrule the lead.
+                        let others: Vec<(&str, &str)> = trusted
+                            .iter()
+                            .filter(|m| m.method != lead.method)
+                            .map(|m| (m.method.name(), c.as_str()))
+                            .collect();
+                        if !others.is_empty() {
+                            rules.push(Rule::all(&others, "adhesion", c));
+                        }
                     }
                 }
             }
@@ -809,7 +822,12 @@ impl Calibration {
 
     /// The fused class of one training sample under this calibration (all methods whose
     /// inputs the sample has), or `None` when no rule fires.
-    fn fused_class(&self, system: &FuzzySystem, used: &[&MethodCalibration], s: &TrainingSample) -> Option<usize> {
+    fn fused_class(
+        &self,
+        system: &FuzzySystem,
+        used: &[&MethodCalibration],
+        s: &TrainingSample,
+    ) -> Option<usize> {
         let k = self.classes.len();
         let mut centres = vec![0.0; k];
         let mut inputs = Vec::with_capacity(used.len());
@@ -819,7 +837,12 @@ impl Calibration {
                 Method::Bank => s.bank.map_or(f64::NAN, |b| b as f64),
                 other => {
                     let x = self.method_value(other, &s.indicators, s.speed_mps);
-                    m.centres_into(&self.speeds_mps, s.speed_mps, s.indicators.excitation, &mut centres);
+                    m.centres_into(
+                        &self.speeds_mps,
+                        s.speed_mps,
+                        s.indicators.excitation,
+                        &mut centres,
+                    );
                     class_coordinate(&centres, x)
                 }
             };
@@ -832,8 +855,9 @@ impl Calibration {
                 inputs.push(u);
             }
         }
+        // The classifier's decision: the output term that fires hardest.
         let out = system.infer(&inputs).ok()?;
-        out.crisp.map(|c| c.round().clamp(0.0, (k - 1) as f64) as usize)
+        out.strongest_term().map(|(c, _)| c)
     }
 
     /// Fused accuracy on training samples (samples where no rule fires count as wrong).
@@ -891,9 +915,17 @@ impl Calibration {
         // The lead rule base over every trusted method.
         self.combination = Combination::Lead;
         for (i, m) in self.methods.iter_mut().enumerate() {
-            m.weight = if candidates.contains(&i) { weights[i] } else { 0.0 };
+            m.weight = if candidates.contains(&i) {
+                weights[i]
+            } else {
+                0.0
+            };
         }
-        tried.push((self.training_accuracy(samples)?, Combination::Lead, candidates.clone()));
+        tried.push((
+            self.training_accuracy(samples)?,
+            Combination::Lead,
+            candidates.clone(),
+        ));
         // Among the rule bases within SELECTION_TOLERANCE of the best training accuracy,
         // the one using the most methods (more independent evidence: a failure of one
         // method is less likely to pass unnoticed); ties in order of trial.
