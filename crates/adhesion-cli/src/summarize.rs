@@ -197,34 +197,53 @@ pub fn run(a: &SummarizeArgs) -> Result<()> {
             );
         }
     }
+    // Accuracy by speed, irregularity scale and condition: fused and each method.
+    let present: Vec<Method> = Method::ALL
+        .into_iter()
+        .filter(|m| weighted(&format!("accuracy_{}", m.name())).is_finite())
+        .collect();
     for (key, title) in [
         ("speed_mps", "speed [m/s]"),
         ("irregularity_scale", "irregularity scale"),
         ("condition", "condition / layout"),
     ] {
-        let mut g: BTreeMap<String, (f64, f64)> = BTreeMap::new();
-        for (row, w) in rows.iter().zip(&weights) {
-            let e = g.entry(row.text(key).to_string()).or_default();
-            let v = row.num("accuracy");
-            if v.is_finite() {
-                e.0 += v * w;
-                e.1 += w;
+        let mut groups: Vec<String> = Vec::new();
+        for row in &rows {
+            let g = row.text(key).to_string();
+            if !groups.contains(&g) {
+                groups.push(g);
             }
         }
-        let _ = writeln!(s, "\n| {title} | fused accuracy |");
-        let _ = writeln!(s, "|---|---|");
-        let mut keys: Vec<&String> = g.keys().collect();
-        keys.sort_by(|x, y| match (x.parse::<f64>(), y.parse::<f64>()) {
+        groups.sort_by(|x, y| match (x.parse::<f64>(), y.parse::<f64>()) {
             (Ok(a), Ok(b)) => a.total_cmp(&b),
             _ => x.cmp(y),
         });
-        for k in keys {
-            let (n, d) = g[k];
-            let _ = writeln!(
-                s,
-                "| {k} | {} |",
-                pct(if d > 0.0 { n / d } else { f64::NAN })
-            );
+        let _ = write!(s, "\n| {title} | fused |");
+        for m in &present {
+            let _ = write!(s, " {} |", m.name());
+        }
+        let _ = write!(s, "\n|---|---|");
+        for _ in &present {
+            let _ = write!(s, "---|");
+        }
+        let _ = writeln!(s);
+        for g in &groups {
+            let acc = |col: &str| -> f64 {
+                let (mut n, mut d) = (0.0, 0.0);
+                for (row, w) in rows.iter().zip(&weights) {
+                    let v = row.num(col);
+                    if row.text(key) == g && v.is_finite() {
+                        n += v * w;
+                        d += w;
+                    }
+                }
+                if d > 0.0 { n / d } else { f64::NAN }
+            };
+            let _ = write!(s, "| {g} | {} |", pct(acc("accuracy")));
+            for m in &present {
+                let _ = write!(s, " {} |", pct(acc(&format!("accuracy_{}", m.name()))));
+            }
+            let _ = writeln!(s);
         }
     }
     let sum = |rs: &[&Row], k: &str| {

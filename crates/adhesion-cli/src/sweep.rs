@@ -535,3 +535,31 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
     }
     out.commit()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::patch_layout;
+
+    /// Every layout: three patches (wet, low, very-low once each), in order along the
+    /// track, none before 12 s or past the end, and the same layout for the same seed.
+    #[test]
+    fn patch_layouts_are_valid_and_deterministic() {
+        for seed in 0..200 {
+            let (v, d) = (25.0, 120.0);
+            let p = patch_layout(seed, v, d);
+            assert_eq!(p, patch_layout(seed, v, d));
+            let mut names: Vec<&str> = p.iter().map(|x| x.condition.as_str()).collect();
+            names.sort_unstable();
+            assert_eq!(names, ["low", "very-low", "wet"]);
+            let mut prev = 12.0 * v;
+            for x in &p {
+                assert!(
+                    x.start_m >= prev - 1e-9 && x.end_m > x.start_m,
+                    "{seed}: {p:?}"
+                );
+                assert!(x.end_m <= d * v, "{seed}: {p:?}");
+                prev = x.end_m;
+            }
+        }
+    }
+}

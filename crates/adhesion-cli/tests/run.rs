@@ -91,3 +91,86 @@ fn run_refuses_bad_scenarios() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("speed"));
 }
+
+/// The chain classifies and scores: a low patch on dry rail is detected, the summary CSV
+/// has the evaluation's fields, and the report names every method.
+#[test]
+fn run_classifies_and_scores_a_low_patch() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = dir.path().join("class.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args([
+            "run",
+            "--duration",
+            "40",
+            "--patch",
+            "450:900:low",
+            "-q",
+            "--classification-scores",
+            summary.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    for s in [
+        "accuracy over 4 classes",
+        "low-adhesion alarm",
+        "imm",
+        "slip",
+        "fused",
+    ] {
+        assert!(text.contains(s), "{s}: {text}");
+    }
+    let csv = std::fs::read_to_string(&summary).unwrap();
+    let get = |k: &str| -> f64 {
+        csv.lines()
+            .find_map(|l| l.strip_prefix(&format!("{k},")))
+            .unwrap_or_else(|| panic!("{k} missing: {csv}"))
+            .parse()
+            .unwrap()
+    };
+    // Seeded run: the one entry into low adhesion (15 s) and the exit (30 s) are found and
+    // most scored samples are right (the held-out study gives 93 %; 80 % leaves room for a
+    // 30 s record with two transitions).
+    assert_eq!(get("low_alarm_changes"), 1.0);
+    assert_eq!(get("low_alarm_detected"), 1.0);
+    assert!(get("accuracy") > 0.8, "{csv}");
+    assert_eq!(get("low_alarm_false_alarms"), 0.0);
+}
+
+/// A scenario condition that the calibration does not know is refused with its name.
+#[test]
+fn run_refuses_a_condition_outside_the_calibration() {
+    let dir = tempfile::tempdir().unwrap();
+    let cond = dir.path().join("c.toml");
+    std::fs::write(
+        &cond,
+        "[conditions.leaf-film]\nk_a = 0.08\nk_s = 0.02\nmu_0 = 0.07\nlimit_friction_ratio = 0.4\nfriction_decay_s_per_m = 0.2\n",
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args([
+            "run",
+            "--duration",
+            "5",
+            "-q",
+            "--conditions-file",
+            cond.to_str().unwrap(),
+            "--condition",
+            "leaf-film",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("leaf-film") && err.contains("calibration"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -164,3 +164,74 @@ fn a_failing_case_is_reported_and_does_not_stop_the_others() {
     );
     assert!(text.contains("speed.constant_mps = 1"));
 }
+
+/// Random patch layouts run the whole chain: six changes of condition per case, the
+/// classification columns filled, and `summarize` turns the file into the acceptance
+/// tables (and refuses a file that is not a sweep summary).
+#[test]
+fn patch_layouts_are_scored_and_summarized() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.csv");
+    let o = cli()
+        .args([
+            "sweep",
+            "--output",
+            out.to_str().unwrap(),
+            "--conditions",
+            "patches",
+            "--irregularity-scales",
+            "1",
+            "--speeds",
+            "30",
+            "--seeds",
+            "1..2",
+            "--duration",
+            "45",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert_eq!(r[col("status")], "ok");
+        assert_eq!(r[col("changes")], "6");
+        assert_eq!(r[col("low_alarm_changes")], "2");
+        let acc: f64 = r[col("accuracy")].parse().unwrap();
+        assert!((0.0..=1.0).contains(&acc));
+    }
+    // Different seeds, different layouts.
+    assert_ne!(rows[0][col("n_wet_as_wet")], rows[1][col("n_wet_as_wet")]);
+    let md = cli()
+        .args(["summarize", "--input", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        md.status.success(),
+        "{}",
+        String::from_utf8_lossy(&md.stderr)
+    );
+    let md = String::from_utf8(md.stdout).unwrap();
+    assert!(md.contains("Fused accuracy over the four classes"), "{md}");
+    assert!(
+        md.contains("| very-low |") && md.contains("low-adhesion alarm"),
+        "{md}"
+    );
+    let not = dir.path().join("x.csv");
+    std::fs::write(&not, "time_s,a\n0,1\n").unwrap();
+    let bad = cli()
+        .args(["summarize", "--input", not.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("not a sweep summary") && err.contains("status"),
+        "{err}"
+    );
+}

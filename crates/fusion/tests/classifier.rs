@@ -563,6 +563,7 @@ fn settings(methods: Vec<Method>) -> FitSettings {
         methods,
         noise_floor: vec![],
         min_accuracy: 0.75,
+        select_rules: false,
     }
 }
 
@@ -736,7 +737,7 @@ fn one_method_calibration(m: MethodCalibration, combination: Combination) -> Cal
 
 #[test]
 fn a_method_pointing_at_a_class_gives_that_class_with_full_confidence() {
-    for combination in [Combination::All, Combination::Any] {
+    for combination in [Combination::All, Combination::Any, Combination::Lead] {
         for h in [1.0, 1.5, 3.0] {
             let m = MethodCalibration {
                 half_width: h,
@@ -964,4 +965,26 @@ fn end_to_end_dry_is_dry_and_very_low_is_a_low_class() {
     let (vl, counts) = majority("very-low", 7);
     eprintln!("very-low: counts by class {counts:?}");
     assert!(vl == 2 || vl == 3, "very-low: {counts:?}");
+}
+
+/// Rule-base selection on the training samples: a perfect method and a method that is
+/// right only about the low/not-low group. The selection must keep the perfect method,
+/// never do worse on the training samples than it alone, and leave pure noise out.
+#[test]
+fn rule_selection_keeps_the_best_method_and_never_loses_training_accuracy() {
+    let speeds = [20.0, 40.0];
+    let (samples, _) = synthetic(21, &speeds);
+    let mut s = settings(vec![Method::WaveletVar, Method::Normalised, Method::Slip]);
+    s.select_rules = true;
+    let cal = Calibration::fit(&samples, &s).unwrap();
+    let by = |m: Method| cal.methods.iter().find(|x| x.method == m).unwrap();
+    // Slip is pure noise (below min_accuracy): never in the rules.
+    assert_eq!(by(Method::Slip).weight, 0.0);
+    // Both informative methods are perfect here; at least one is in the rules.
+    assert!(by(Method::WaveletVar).weight > 0.0 || by(Method::Normalised).weight > 0.0);
+    // The recorded fused accuracy is the measured one, and at least the best single
+    // method's (0.999+ from the fit test above).
+    let measured = cal.training_accuracy(&samples).unwrap();
+    assert!((measured - cal.fused_training_accuracy).abs() < 1e-12);
+    assert!(measured > 0.999, "{measured}");
 }
