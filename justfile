@@ -122,3 +122,17 @@ sweep-demo:
     {{cli}} sweep --conditions dry,wet,low,very-low,patches --irregularity-scales 0.5,1,2 --speeds 20,30,50 \
         --seeds 1..2 --duration 60 --output {{out}}/sweep-demo.csv
     {{fig}} render docs/figures/specs/sweep-demo.toml
+
+# Re-fit the bundled classifier calibration on its training sweep (seeds 101-102).
+calibrate:
+    {{cli}} calibrate --output fixtures/calibration/mk3.toml
+
+# The held-out acceptance study of docs/classify.md: standalone and track-data modes.
+accept:
+    mkdir -p out
+    {{cli}} sweep --conditions dry,wet,low,very-low,patches --speeds 20,30,40,50 --irregularity-scales 0.5,1,2 \
+        --seeds 1..2 --duration 120 --quiet --output out/accept-standalone.csv
+    {{cli}} summarize --input out/accept-standalone.csv --output out/accept-standalone.md
+    {{cli}} sweep --conditions dry,wet,low,very-low,patches --speeds 20,30,40,50 --irregularity-scales 0.5,1,2 \
+        --seeds 1..2 --duration 120 --quiet --track --output out/accept-track.csv
+    {{cli}} summarize --input out/accept-track.csv --output out/accept-track.md

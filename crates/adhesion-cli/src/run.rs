@@ -148,13 +148,14 @@ pub fn run_chain(
         let alignment = setup.track.then_some(&s.truth.irregularity_m);
         let (e, c) = pipe.step(&s.sensors.values(), s.speed_mps, alignment);
         if s.time_s >= setup.r2_settle_s {
-            for k in 0..8 {
+            let est = e.channels();
+            for (k, a) in acc.iter_mut().enumerate() {
                 let t = if k < 4 {
                     s.truth.force_lat_n[k]
                 } else {
                     s.truth.torque_yaw_nm[k - 4]
                 };
-                acc[k].push(t, e.channels()[k]);
+                a.push(t, est[k]);
             }
         }
         let idx: [Option<usize>; 4] = std::array::from_fn(|i| map[s.truth.adhesion[i]]);

@@ -229,13 +229,16 @@ fn get(e: &Evaluation, name: &str) -> f64 {
         .map_or(f64::NAN, |x| x.1)
 }
 
+/// Shortest duration of a `patches` case [s].
+pub const MIN_PATCHES_DURATION_S: f64 = 30.0;
+
 /// The random patch layout of a `patches` case: dry, then the other classes in a random
 /// order, each in one of three equal slots after the first 12 s, with a random start and
 /// a length of 50–90 % of a half slot.
 pub fn patch_layout(seed: u64, speed_mps: f64, duration_s: f64) -> Vec<Patch> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-    let mut order = vec!["wet", "low", "very-low"];
+    let mut order = ["wet", "low", "very-low"];
     for i in (1..order.len()).rev() {
         let j = ((unit() * (i + 1) as f64) as usize).min(i);
         order.swap(i, j);
@@ -385,6 +388,12 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         if !(0.0..=10.0).contains(&s) {
             bail!("--irregularity-scales: {s} is outside the accepted range [0, 10]");
         }
+    }
+    if a.conditions.iter().any(|c| c.trim() == "patches") && a.duration < MIN_PATCHES_DURATION_S {
+        bail!(
+            "--conditions patches needs --duration ≥ {MIN_PATCHES_DURATION_S} s (12 s of dry rail, then three slots with one patch each); got {} s",
+            a.duration
+        );
     }
     let all = cases(a);
     let mine: Vec<Case> = match a.shard {

@@ -7,6 +7,11 @@
 //! | [`imm`] | interacting multiple model filter (Blom & Bar-Shalom 1988) over linear Gaussian models, log-domain mode-probability update |
 //! | [`bank`] | multiple-model bank: independent Kalman filters, lowest normalised innovation energy over a trailing window |
 //! | [`modes`] | the adhesion-condition tracker on a vehicle: IMM and bank over one linearised-vehicle model per condition (`estimator::modes`), speed-scheduled, streaming |
+//! | [`indicators`] | streaming wavelet-band indicators from the estimated torques and the wheelset sensors (wavelet variance, normalised, AR eigenvalue, measured slip, torque per unit alignment) |
+//! | [`calibration`] | per-speed class centres (excitation-scheduled), membership widths, rule weights and rule base, fitted on a training sweep, TOML |
+//! | [`classifier`] | indicators (+ IMM/bank) → class coordinates → Mamdani fuzzy rules → condition and confidence, per sample |
+//! | [`evaluate`] | scoring a classification against truth: accuracy, confusion, detection delays, false alarms per km, the low-adhesion alarm |
+//! | [`traversal`] | two runs over the same section aligned by distance, moving R² and Sprague & Geers, regions of change |
 //!
 //! # Assumptions
 //! * Models are discrete-time (`Φ`, `H`, `Q`, `R` already discretised at the sample
@@ -50,9 +55,9 @@
 //! ```
 //!
 //! # Not covered (yet)
-//! Thresholds and calibration, traversal comparison, the final class + confidence policy
-//! and evaluation against truth (issue 6, later parts); fuzzy systems with several output
-//! variables; Sugeno inference; nonlinear (EKF/UKF) models in the IMM.
+//! Fuzzy systems with several output variables; Sugeno inference; nonlinear (EKF/UKF)
+//! models in the IMM; a traversal comparison as a fuzzy input (it needs a second run over
+//! the same section: `compare` reports where runs differ instead).
 //!
 //! ## References
 //! * H. A. P. Blom, Y. Bar-Shalom, "The interacting multiple model algorithm for systems
