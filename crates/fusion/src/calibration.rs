@@ -41,6 +41,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::FusionError;
+use crate::evaluate::median;
 use crate::fuzzy::{
     Antecedent, FuzzySystem, LinguisticVariable, MembershipFunction as Mf, Rule, Universe,
 };
@@ -622,16 +623,6 @@ pub struct FitSettings {
     /// Choose the methods in the rules and the combination by greedy forward selection
     /// on the training samples' fused accuracy (see [`Calibration::fit`]).
     pub select_rules: bool,
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 impl Calibration {

@@ -339,7 +339,9 @@ fn ratio(a: f64, b: f64) -> f64 {
     if b > 0.0 { a / b } else { f64::NAN }
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// Median of `v` (sorted in place; the mean of the two middle values for an even count);
+/// NaN for an empty slice.
+pub fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
