@@ -39,6 +39,7 @@ pub enum Command {
     /// Output columns: time_s, distance_m and speed_mps (when present in the input),
     /// ws1..4_force_lat_est_n, ws1..4_torque_yaw_est_nm. With truth columns in the
     /// input, R² per channel is printed after --settle seconds.
+    #[command(allow_negative_numbers = true)]
     Estimate(crate::estimate::EstimateArgs),
 
     /// The main job: simulate → estimate in memory on one scenario (defaults: bundled Mk3,

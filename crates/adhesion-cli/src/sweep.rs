@@ -376,7 +376,12 @@ fn completed_rows(path: &PathBuf, expected: &[Case]) -> Result<usize> {
     }
     // Drop a truncated last line.
     if complete.len() != text.len() {
-        std::fs::write(path, complete)
+        // Atomically: a failure here leaves the interrupted file as it was.
+        let mut o = crate::output::Output::open(&crate::output::OutputTarget::File(path.clone()))
+            .with_context(|| format!("--resume: cannot rewrite {}", path.display()))?;
+        o.write_all(complete.as_bytes())
+            .with_context(|| format!("--resume: cannot rewrite {}", path.display()))?;
+        o.commit()
             .with_context(|| format!("--resume: cannot rewrite {}", path.display()))?;
     }
     Ok(n)
@@ -441,8 +446,9 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
             .lock()
             .map_err(|_| anyhow::anyhow!("writer poisoned"))?;
         if done == 0 {
-            writeln!(g.0, "{}", header())?;
-            g.0.flush()?;
+            writeln!(g.0, "{}", header())
+                .and_then(|()| g.0.flush())
+                .with_context(|| format!("cannot write {}", a.output.display()))?;
         }
     }
     let bar = if a.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {

@@ -1014,3 +1014,52 @@ fn broken_pipe_on_stdout_ends_quietly() {
     );
     quiet_on_broken_pipe(&["creep-curve", "--points", "100000"], None);
 }
+
+/// A negative value for a range-checked flag names the flag and the range (not clap's
+/// "unexpected argument").
+#[test]
+fn negative_settle_names_the_flag_and_range() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args(["estimate", "--settle", "-1", "--input", "/dev/null"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--settle") && err.contains("[0, 600]"),
+        "{err}"
+    );
+}
+
+/// A sweep whose summary cannot be written says which file.
+#[test]
+fn sweep_write_error_names_the_path() {
+    if !std::path::Path::new("/dev/full").exists() {
+        return;
+    }
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args([
+            "sweep",
+            "--conditions",
+            "dry",
+            "--speeds",
+            "30",
+            "--seeds",
+            "1",
+            "--irregularity-scales",
+            "1",
+            "--duration",
+            "3",
+            "--quiet",
+            "--output",
+            "/dev/full",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("/dev/full") && !err.contains("panicked"),
+        "{err}"
+    );
+}
