@@ -214,3 +214,64 @@ pub fn estimator_stream(data: &[u8]) {
         run(&[0.0; N_SENSORS], 30.0);
     }
 }
+
+/// The bundled calibration's classifier with the IMM + bank, as `classify` runs it after
+/// the estimator, fed arbitrary sensor rows (NaN, ±inf, huge, subnormal values; the speed
+/// mapped into the accepted 1–100 m/s): no panic, the condition is always one of the
+/// calibration's classes, the confidence finite in [0, 1]; after 3 s of zero rows the
+/// classifier still answers within its classes.
+pub fn classifier_stream(data: &[u8]) {
+    static MODELS: OnceLock<(Arc<fusion::Calibration>, Arc<fusion::ModeModels>)> = OnceLock::new();
+    let (cal, models) = MODELS.get_or_init(|| {
+        (
+            Arc::new(fusion::Calibration::bundled_mk3().expect("bundled calibration")),
+            Arc::new(
+                fusion::ModeModels::new(&Vehicle::mk3(), &fusion::ModeTrackerConfig::presets())
+                    .expect("mode models"),
+            ),
+        )
+    });
+    let f = filters();
+    let mut est = estimator::Estimator::new(f.plain.clone());
+    let mut tracker = fusion::ModeTracker::from_models(models.clone());
+    let mut cls = fusion::Classifier::new(cal.clone(), 0.005, false, true).expect("classifier");
+    let k = cal.classes.len();
+    let (mut acc, mut gyro) = ([0.0; 4], [0.0; 4]);
+    let mut run = |s: &[f64; N_SENSORS], speed: f64| {
+        let e = est.update(s);
+        for i in 0..4 {
+            if s[i].is_finite() {
+                acc[i] = s[i];
+            }
+            if s[4 + i].is_finite() {
+                gyro[i] = s[4 + i];
+            }
+        }
+        let modes = tracker.update(s, speed);
+        let c = cls.push(&e.torque_yaw_nm, &acc, &gyro, speed, None, Some(modes));
+        assert!(c.condition < k, "condition {} outside {k} classes", c.condition);
+        assert!(
+            c.confidence.is_finite() && (0.0..=1.0).contains(&c.confidence),
+            "confidence {}",
+            c.confidence
+        );
+    };
+    let mut bytes = data.iter();
+    let mut rows = 0;
+    'rows: while rows < 2000 {
+        let mut s = [0.0; N_SENSORS];
+        for v in &mut s {
+            match value(&mut bytes) {
+                Some(x) => *v = x,
+                None => break 'rows,
+            }
+        }
+        let speed = value(&mut bytes).unwrap_or(30.0);
+        let speed = if speed.is_finite() { 1.0 + (speed.abs() % 99.0) } else { 30.0 };
+        run(&s, speed);
+        rows += 1;
+    }
+    for _ in 0..600 {
+        run(&[0.0; N_SENSORS], 30.0);
+    }
+}

@@ -61,8 +61,9 @@ pub struct ClassifyArgs {
     pub summary_settle: f64,
 }
 
-/// The adhesion CSV header for the methods of `Method::ALL`.
-pub fn header() -> String {
+/// The adhesion CSV header for the methods of `Method::ALL` and the classes' IMM mode
+/// probabilities (`imm_p_<class>`).
+pub fn header(classes: &[String]) -> String {
     let mut h = vec![
         "time_s".to_string(),
         "distance_m".into(),
@@ -73,6 +74,7 @@ pub fn header() -> String {
     ];
     h.extend(INDICATOR_COLUMNS.iter().map(|s| s.to_string()));
     h.extend(Method::ALL.iter().map(|m| format!("{}_coord", m.name())));
+    h.extend(classes.iter().map(|c| format!("imm_p_{c}")));
     h.join(",")
 }
 
@@ -100,6 +102,9 @@ pub fn format_row(
         let _ = write!(line, ",{v}");
     }
     for v in c.coordinates {
+        let _ = write!(line, ",{v}");
+    }
+    for v in &c.mode_probabilities {
         let _ = write!(line, ",{v}");
     }
 }
@@ -278,7 +283,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     let methods_used: Vec<&str> = pipe.classifier().methods_used().map(|m| m.name()).collect();
 
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
-    writeln!(out, "{}", header())?;
+    writeln!(out, "{}", header(&classes))?;
     let mut line_buf = String::with_capacity(512);
     let mut prev_t = t0 - dt;
     let tol = (1e-6 * dt).max(1e-9);

@@ -63,7 +63,7 @@ fn dry_sim() -> &'static Path {
 const HEADER: &str = "time_s,distance_m,speed_mps,condition,confidence,crisp_class,\
 wavelet_var_log10,excitation_log10,normalised_log10,regressor_real_per_s,track_gain_log10,\
 slip_log10,wavelet_var_coord,normalised_coord,regressor_coord,track_gain_coord,imm_coord,\
-slip_coord,bank_coord";
+slip_coord,bank_coord,imm_p_dry,imm_p_wet,imm_p_low,imm_p_very-low";
 
 /// Column `name` of an adhesion CSV, as text.
 fn column<'a>(csv: &'a str, name: &str) -> Vec<&'a str> {
@@ -480,7 +480,12 @@ fn calibrate_writes_a_calibration_classify_accepts() {
         "--no-imm",
         "-q",
     ]);
-    assert_eq!(out.lines().next().unwrap(), HEADER);
+    // The IMM probability columns follow the calibration's classes.
+    let want = HEADER.replace(
+        "imm_p_dry,imm_p_wet,imm_p_low,imm_p_very-low",
+        "imm_p_dry,imm_p_very-low",
+    );
+    assert_eq!(out.lines().next().unwrap(), want);
     let cond = column(&out, "condition");
     assert!(cond.iter().all(|c| ["dry", "very-low"].contains(c)));
     // Dry against very low is the easy case: the dry run reads dry after settling.

@@ -39,6 +39,8 @@ pub struct Classification {
     pub coordinates: [f64; N_METHODS],
     /// Whether the classifier has settled.
     pub settled: bool,
+    /// The IMM's mode probabilities, one per class (NaN without the IMM).
+    pub mode_probabilities: Vec<f64>,
 }
 
 impl Classification {
@@ -119,6 +121,7 @@ impl Classifier {
                 indicators: Indicators::default(),
                 coordinates: [f64::NAN; N_METHODS],
                 settled: false,
+                mode_probabilities: vec![f64::NAN; k],
             },
             cal,
         })
@@ -156,6 +159,13 @@ impl Classifier {
             alignment_m,
         );
         self.out.indicators = ind;
+        match modes {
+            Some(o) if o.probabilities.len() == self.out.mode_probabilities.len() => self
+                .out
+                .mode_probabilities
+                .copy_from_slice(&o.probabilities),
+            _ => self.out.mode_probabilities.fill(f64::NAN),
+        }
         let mut all_finite = true;
         for (slot, (mi, m)) in self.inputs.iter_mut().zip(&self.used) {
             let u = if m.method == Method::Imm {
