@@ -121,6 +121,7 @@ pub fn run_chain(
     sc: &Scenario,
     filter: Filter,
     setup: &ChainSetup,
+    mut sink: Option<&mut Output>,
 ) -> Result<Outcome> {
     let cal = &setup.calibration;
     // Scenario condition index → calibration class index.
@@ -144,6 +145,10 @@ pub fn run_chain(
     debug_assert!(per_method.iter().all(|(i, _, _)| *i < N_METHODS));
     let mut acc = [R2Acc::default(); 8];
     let mut failure: Option<anyhow::Error> = None;
+    let mut line = String::with_capacity(512);
+    if let Some(out) = sink.as_deref_mut() {
+        writeln!(out, "{}", case_output_header(&cal.classes))?;
+    }
     let summary = sim.run(|s| {
         let alignment = setup.track.then_some(&s.truth.irregularity_m);
         let (e, c) = pipe.step(&s.sensors.values(), s.speed_mps, alignment);
@@ -172,6 +177,20 @@ pub fn run_chain(
         } else {
             Truth::Transition
         };
+        if let Some(out) = sink.as_deref_mut() {
+            crate::classify::format_row(
+                &mut line,
+                s.time_s,
+                s.distance_m,
+                s.speed_mps,
+                &cal.classes,
+                c,
+            );
+            let _ = writeln!(line, ",{}", cal.classes[leading]);
+            if let Err(e) = out.write_all(line.as_bytes()) {
+                failure = Some(e.into());
+            }
+        }
         let r = fused.push(s.time_s, s.distance_m, truth, leading, c.condition);
         for (i, _, ev) in per_method.iter_mut() {
             let k = c.method_class(*i).unwrap_or(0).min(cal.classes.len() - 1);
@@ -200,6 +219,12 @@ pub fn run_chain(
             .map(|(_, m, ev)| (m, ev.finish()))
             .collect(),
     })
+}
+
+/// Header of a per-case output: the adhesion CSV of `classify` plus the condition under
+/// the leading wheelset (`truth_ws1`).
+pub fn case_output_header(classes: &[String]) -> String {
+    format!("{},truth_ws1", crate::classify::header(classes))
 }
 
 /// Whether the user said anything about adhesion or the scenario (else the main-job
@@ -250,7 +275,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     )?;
     let build_s = started.elapsed().as_secs_f64();
     let started = std::time::Instant::now();
-    let out = run_chain(&sim, sc, filter, &setup)?;
+    let out = run_chain(&sim, sc, filter, &setup, None)?;
     let elapsed = started.elapsed().as_secs_f64();
     let names = channel_names();
     let acc = &out.r2;

@@ -79,6 +79,10 @@ pub struct SweepArgs {
     /// Summary CSV (one row per case, written and flushed as cases finish, in case order).
     #[arg(long, short)]
     pub output: PathBuf,
+    /// Also write each case's per-sample classification (the adhesion CSV of `classify`
+    /// plus `truth_ws1`) to DIR/case-NNNNN.csv (created if missing; each file atomic).
+    #[arg(long, value_name = "DIR")]
+    pub case_outputs: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -304,12 +308,22 @@ fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>, setup: &Cha
         f.irregularity.scale = case.scale;
         let resolved = resolve_file(f)?;
         let sim = Simulation::new(&resolved.scenario).context("simulation")?;
+        let mut sink = match &a.case_outputs {
+            Some(dir) => Some(crate::output::Output::open(
+                &crate::output::OutputTarget::File(dir.join(format!("case-{:05}.csv", case.index))),
+            )?),
+            None => None,
+        };
         let o = run_chain(
             &sim,
             &resolved.scenario,
             Filter::Plain(Estimator::new(gains.clone())),
             setup,
+            sink.as_mut(),
         )?;
+        if let Some(s) = sink {
+            s.commit()?;
+        }
         Ok(outcome_cells(&o).join(","))
     })();
     let (status, rest) = match result {
@@ -399,6 +413,10 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
             "--conditions patches needs --duration ≥ {MIN_PATCHES_DURATION_S} s (12 s of dry rail, then three slots with one patch each); got {} s",
             a.duration
         );
+    }
+    if let Some(dir) = &a.case_outputs {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--case-outputs: cannot create {}", dir.display()))?;
     }
     let all = cases(a);
     let mine: Vec<Case> = match a.shard {

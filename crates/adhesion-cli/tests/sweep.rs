@@ -235,3 +235,45 @@ fn patch_layouts_are_scored_and_summarized() {
         "{err}"
     );
 }
+
+/// `--case-outputs DIR` writes one per-sample classification file per case, with the
+/// adhesion-CSV header plus the truth under the leading wheelset, one row per sample.
+#[test]
+fn case_outputs_are_written_per_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let cases = dir.path().join("cases");
+    let o = cli()
+        .args([
+            "sweep",
+            "--output",
+            out.to_str().unwrap(),
+            "--case-outputs",
+            cases.to_str().unwrap(),
+            "--conditions",
+            "dry,low",
+            "--irregularity-scales",
+            "1",
+            "--speeds",
+            "30",
+            "--seeds",
+            "1",
+            "--duration",
+            "4",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for (k, cond) in ["dry", "low"].iter().enumerate() {
+        let text = std::fs::read_to_string(cases.join(format!("case-{k:05}.csv"))).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap();
+        assert!(header.starts_with("time_s,distance_m,speed_mps,condition,confidence"));
+        assert!(header.ends_with(",truth_ws1"), "{header}");
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 800, "4 s at 200 Hz");
+        assert!(rows.iter().all(|r| r.ends_with(&format!(",{cond}"))));
+    }
+    assert_eq!(std::fs::read_dir(&cases).unwrap().count(), 2);
+}
