@@ -14,7 +14,7 @@ use crate::estimate::Filter;
 use crate::output::{Output, OutputTarget};
 use crate::pipeline::{ClassifyOptions, Pipeline, Track, check_speed, load_calibration};
 use crate::table::ColumnReader;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use fusion::calibration::Method;
 use fusion::classifier::Classification;
@@ -22,7 +22,7 @@ use fusion::indicators::INDICATOR_COLUMNS;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
-use vehicle_dynamics::{Vehicle, VehicleParams, sensor_column_names};
+use vehicle_dynamics::sensor_column_names;
 
 /// Arguments of `classify`.
 #[derive(Debug, Args)]
@@ -194,18 +194,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     } else {
         None
     };
-    let vehicle = match &args.vehicle {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read vehicle file {}", p.display()))?;
-            Vehicle::new(
-                VehicleParams::from_toml_str(&text)
-                    .with_context(|| format!("in vehicle file {}", p.display()))?,
-            )
-            .with_context(|| format!("vehicle file {}", p.display()))?
-        }
-        None => Vehicle::mk3(),
-    };
+    let vehicle = crate::estimate::load_vehicle(args.vehicle.as_ref())?;
     let track = match &args.track {
         Some(p) => {
             if dist_idx.is_none() {

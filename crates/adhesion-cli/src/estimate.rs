@@ -161,12 +161,8 @@ pub fn channel_names() -> [String; 8] {
     })
 }
 
-/// Loads the vehicle and the tuning (sample rate set from `dt`).
-pub fn load_design(
-    vehicle: Option<&PathBuf>,
-    tuning: Option<&PathBuf>,
-    dt: f64,
-) -> Result<(Vehicle, EstimatorTuning)> {
+/// Loads a vehicle TOML, or the bundled Mk3.
+pub fn load_vehicle(vehicle: Option<&PathBuf>) -> Result<Vehicle> {
     let params = match vehicle {
         Some(p) => {
             let t = std::fs::read_to_string(p)
@@ -176,7 +172,16 @@ pub fn load_design(
         }
         None => VehicleParams::mk3(),
     };
-    let vehicle = Vehicle::new(params).context("vehicle")?;
+    Vehicle::new(params).context("vehicle")
+}
+
+/// Loads the vehicle and the tuning (sample rate set from `dt`).
+pub fn load_design(
+    vehicle: Option<&PathBuf>,
+    tuning: Option<&PathBuf>,
+    dt: f64,
+) -> Result<(Vehicle, EstimatorTuning)> {
+    let vehicle = load_vehicle(vehicle)?;
     let mut tuning = match tuning {
         Some(p) => {
             let t = std::fs::read_to_string(p)
