@@ -20,7 +20,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::FusionError;
-use crate::linear::{LinearModel, ModelFilter, check_measurement, check_models};
+use crate::linear::{LinearModel, ModelFilter, check_measurement, check_models, set_initial_state};
 
 /// Trailing window of the residual comparison.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,29 +111,7 @@ impl ModelBank {
         p0: &DMatrix<f64>,
     ) -> Result<Self, FusionError> {
         let n = self.filters.first().map_or(0, |f| f.x.len());
-        if x0.len() != n || p0.shape() != (n, n) {
-            return Err(FusionError::DimensionMismatch {
-                what: "initial state / covariance",
-                expected: format!("{n} and {n}×{n}"),
-                actual: format!("{} and {}×{}", x0.len(), p0.nrows(), p0.ncols()),
-            });
-        }
-        if let Some((index, &value)) = x0
-            .iter()
-            .chain(p0.iter())
-            .enumerate()
-            .find(|(_, v)| !v.is_finite())
-        {
-            return Err(FusionError::NonFiniteInput {
-                what: "initial state / covariance",
-                index,
-                value,
-            });
-        }
-        for f in &mut self.filters {
-            f.x.copy_from(x0);
-            f.p.copy_from(p0);
-        }
+        set_initial_state(&mut self.filters, n, x0, p0)?;
         Ok(self)
     }
 

@@ -34,7 +34,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::FusionError;
-use crate::linear::{LinearModel, ModelFilter, check_measurement, check_models, symmetrise};
+use crate::linear::{
+    LinearModel, ModelFilter, check_measurement, check_models, set_initial_state, symmetrise,
+};
 
 /// Tolerance on row sums of the transition matrix and on the sum of initial probabilities.
 pub const STOCHASTIC_TOLERANCE: f64 = 1e-12;
@@ -170,29 +172,7 @@ impl Imm {
         p0: &DMatrix<f64>,
     ) -> Result<Self, FusionError> {
         let n = self.x.len();
-        if x0.len() != n || p0.shape() != (n, n) {
-            return Err(FusionError::DimensionMismatch {
-                what: "initial state / covariance",
-                expected: format!("{n} and {n}×{n}"),
-                actual: format!("{} and {}×{}", x0.len(), p0.nrows(), p0.ncols()),
-            });
-        }
-        if let Some((index, &value)) = x0
-            .iter()
-            .chain(p0.iter())
-            .enumerate()
-            .find(|(_, v)| !v.is_finite())
-        {
-            return Err(FusionError::NonFiniteInput {
-                what: "initial state / covariance",
-                index,
-                value,
-            });
-        }
-        for f in &mut self.filters {
-            f.x.copy_from(x0);
-            f.p.copy_from(p0);
-        }
+        set_initial_state(&mut self.filters, n, x0, p0)?;
         self.x.copy_from(x0);
         self.p.copy_from(p0);
         Ok(self)

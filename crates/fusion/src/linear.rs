@@ -95,6 +95,40 @@ pub(crate) fn check_models(models: &[LinearModel]) -> Result<(usize, usize), Fus
     Ok((n, m))
 }
 
+/// Checks an initial state (length `n`) and covariance (`n×n`, finite) and copies them into
+/// every filter.
+pub(crate) fn set_initial_state(
+    filters: &mut [ModelFilter],
+    n: usize,
+    x0: &DVector<f64>,
+    p0: &DMatrix<f64>,
+) -> Result<(), FusionError> {
+    if x0.len() != n || p0.shape() != (n, n) {
+        return Err(FusionError::DimensionMismatch {
+            what: "initial state / covariance",
+            expected: format!("{n} and {n}×{n}"),
+            actual: format!("{} and {}×{}", x0.len(), p0.nrows(), p0.ncols()),
+        });
+    }
+    if let Some((index, &value)) = x0
+        .iter()
+        .chain(p0.iter())
+        .enumerate()
+        .find(|(_, v)| !v.is_finite())
+    {
+        return Err(FusionError::NonFiniteInput {
+            what: "initial state / covariance",
+            index,
+            value,
+        });
+    }
+    for f in filters {
+        f.x.copy_from(x0);
+        f.p.copy_from(p0);
+    }
+    Ok(())
+}
+
 pub(crate) fn check_measurement(z: &[f64], m: usize) -> Result<(), FusionError> {
     if z.len() != m {
         return Err(FusionError::DimensionMismatch {
