@@ -15,7 +15,6 @@ use crate::simulate::{SimulateArgs, resolve_over};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::calibration::Method;
-use fusion::classifier::N_METHODS;
 use fusion::{Calibration, EvaluateParams, Evaluation, Evaluator, ModeModels, Truth};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -139,10 +138,8 @@ pub fn run_chain(
     let used: Vec<Method> = pipe.classifier().methods_used().collect();
     let mut per_method: Vec<(usize, Method, Evaluator)> = Vec::new();
     for m in &used {
-        let i = Method::ALL.iter().position(|x| x == m).unwrap_or(0);
-        per_method.push((i, *m, new_eval()?));
+        per_method.push((m.index(), *m, new_eval()?));
     }
-    debug_assert!(per_method.iter().all(|(i, _, _)| *i < N_METHODS));
     let mut acc = [R2Acc::default(); 8];
     let mut failure: Option<anyhow::Error> = None;
     let mut line = String::with_capacity(512);

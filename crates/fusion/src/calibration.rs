@@ -95,6 +95,12 @@ impl Method {
         }
     }
 
+    /// The method's index in [`Method::ALL`] (its column in
+    /// `Classification::coordinates`).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
     /// Whether the method needs measured track geometry.
     pub fn needs_track(self) -> bool {
         self == Method::TrackGain

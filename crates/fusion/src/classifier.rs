@@ -84,13 +84,7 @@ impl Classifier {
             .methods
             .iter()
             .filter(|m| (track || !m.method.needs_track()) && (imm || !m.method.is_model_based()))
-            .map(|m| {
-                let i = Method::ALL
-                    .iter()
-                    .position(|x| *x == m.method)
-                    .unwrap_or_default();
-                (i, m.clone())
-            })
+            .map(|m| (m.method.index(), m.clone()))
             .collect();
         if used.iter().all(|(_, m)| m.weight == 0.0) {
             return Err(FusionError::InvalidCalibration(format!(

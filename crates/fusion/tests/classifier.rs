@@ -988,3 +988,11 @@ fn rule_selection_keeps_the_best_method_and_never_loses_training_accuracy() {
     assert!((measured - cal.fused_training_accuracy).abs() < 1e-12);
     assert!(measured > 0.999, "{measured}");
 }
+
+/// `Method::index` is the method's position in `Method::ALL` (the coordinate column).
+#[test]
+fn method_index_is_its_position_in_all() {
+    for (i, m) in Method::ALL.iter().enumerate() {
+        assert_eq!(m.index(), i);
+    }
+}
