@@ -182,6 +182,20 @@ pub enum EstimatorError {
         tolerance: f64,
     },
 
+    /// No real principal logarithm could be computed.
+    #[error("matrix logarithm undefined: {reason}")]
+    LogarithmUndefined {
+        /// What failed.
+        reason: &'static str,
+    },
+
+    /// A force prior could not be fitted to the training data.
+    #[error("force-prior fit: {what}")]
+    PriorFit {
+        /// What is wrong, with the run, sample or value concerned.
+        what: String,
+    },
+
     /// The Padé denominator in the matrix exponential is singular (only possible for
     /// non-finite or astronomically large inputs).
     #[error("Padé denominator V - U of the matrix exponential is singular")]

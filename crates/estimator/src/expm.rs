@@ -21,6 +21,15 @@
 //!   `exp([−A, GQGᵀ; 0, Aᵀ] Ts) = [·, F₁₂; 0, F₂₂]`, `Φ = F₂₂ᵀ`, `Q_d = Φ F₁₂`
 //!   ([`discrete_process_noise`]).
 //!
+//! # Matrix logarithm
+//!
+//! [`logm`] (principal logarithm, used to turn a sampled autocovariance into a drift
+//! matrix, [`crate::prior`]) is the inverse scaling-and-squaring method (Kenney & Laub
+//! 1989; Higham, *Functions of Matrices*, 2008, §11.5): square roots by the
+//! Denman–Beavers iteration until `‖X − I‖₁ ≤ 1/4`, then the series
+//! `log(I + E) = Σ (−1)^{j+1} E^j / j` to convergence, times `2^k`. Defined when no
+//! eigenvalue lies on the closed negative real axis.
+//!
 //! These are design-time routines (they allocate); the per-sample filter uses the
 //! matrices they return.
 
@@ -100,6 +109,82 @@ pub fn expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>, EstimatorError> {
     validate::square(a, "A")?;
     validate::finite(a, "A")?;
     expm_unchecked(a)
+}
+
+/// Principal matrix logarithm `log A` (inverse scaling and squaring; module docs).
+///
+/// # Errors
+///
+/// [`EstimatorError::EmptyMatrix`], [`EstimatorError::DimensionMismatch`] (not square),
+/// [`EstimatorError::NonFinite`], or [`EstimatorError::LogarithmUndefined`] when the
+/// square-root iteration fails (a singular matrix, or an eigenvalue on or near the
+/// negative real axis, where no real principal logarithm exists).
+pub fn logm(a: &DMatrix<f64>) -> Result<DMatrix<f64>, EstimatorError> {
+    let n = validate::square(a, "A")?;
+    validate::finite(a, "A")?;
+    let ident = DMatrix::<f64>::identity(n, n);
+    let mut x = a.clone();
+    let mut k = 0_i32;
+    // Each square root halves the eigenvalues' arguments and takes their moduli to the
+    // power 1/2; 64 roots reach ‖X − I‖ ≤ 1/4 for any moduli in f64's range.
+    while validate::norm1(&(&x - &ident)) > 0.25 {
+        if k >= 64 {
+            return Err(EstimatorError::LogarithmUndefined {
+                reason: "64 square roots did not bring the matrix near the identity",
+            });
+        }
+        x = sqrtm_denman_beavers(&x)?;
+        k += 1;
+    }
+    let e = &x - &ident;
+    let mut term = e.clone();
+    let mut sum = DMatrix::<f64>::zeros(n, n);
+    // ‖E‖₁ ≤ 1/4: term j is bounded by 4^{−j}/j; 60 terms are far past f64 resolution.
+    for j in 1..=60 {
+        let sign = if j % 2 == 1 { 1.0 } else { -1.0 };
+        let add = &term * (sign / f64::from(j));
+        let small = validate::norm1(&add) <= f64::EPSILON * validate::norm1(&sum) * 0.1;
+        sum += add;
+        if small {
+            break;
+        }
+        term = &term * &e;
+    }
+    Ok(sum * 2f64.powi(k))
+}
+
+/// Principal square root by the Denman–Beavers iteration `Y ← (Y + Z⁻¹)/2`,
+/// `Z ← (Z + Y⁻¹)/2` (Y → A^{1/2}, Z → A^{−1/2}; quadratic convergence).
+fn sqrtm_denman_beavers(a: &DMatrix<f64>) -> Result<DMatrix<f64>, EstimatorError> {
+    let n = a.nrows();
+    let mut y = a.clone();
+    let mut z = DMatrix::<f64>::identity(n, n);
+    let mut prev_step = f64::INFINITY;
+    for _ in 0..100 {
+        let (Some(yi), Some(zi)) = (y.clone().try_inverse(), z.clone().try_inverse()) else {
+            return Err(EstimatorError::LogarithmUndefined {
+                reason: "the square-root iteration met a singular matrix",
+            });
+        };
+        let y_next = (&y + &zi) * 0.5;
+        let z_next = (&z + &yi) * 0.5;
+        let step = validate::norm1(&(&y_next - &y));
+        y = y_next;
+        z = z_next;
+        if !step.is_finite() {
+            break;
+        }
+        let size = validate::norm1(&y);
+        // Converged, or stagnating at rounding level (the update stopped shrinking once
+        // already tiny: the iteration cannot resolve the root any better in f64).
+        if step <= 1e-15 * size || (step <= 1e-9 * size && step >= prev_step) {
+            return Ok(y);
+        }
+        prev_step = step;
+    }
+    Err(EstimatorError::LogarithmUndefined {
+        reason: "the square-root iteration did not converge (eigenvalue on or near the negative real axis?)",
+    })
 }
 
 fn expm_unchecked(a: &DMatrix<f64>) -> Result<DMatrix<f64>, EstimatorError> {

@@ -147,6 +147,7 @@ pub mod error;
 pub mod expm;
 pub mod filter;
 pub mod modes;
+pub mod prior;
 pub mod riccati;
 pub mod schedule;
 pub mod tuning;
@@ -155,11 +156,15 @@ mod validate;
 pub use dare::{DareSolution, solve_filter_dare};
 pub use design::{DesignModel, ModeObservability, N_CHANNELS, N_SENSORS, SensorLayout};
 pub use error::EstimatorError;
-pub use expm::{DiscreteNoise, ZohModel, discrete_process_noise, discretise_zoh, expm};
+pub use expm::{DiscreteNoise, ZohModel, discrete_process_noise, discretise_zoh, expm, logm};
 pub use filter::{
     Discretisation, Estimate, Estimator, EstimatorGains, FixedLagSmoother, r_squared,
 };
 pub use modes::{AdhesionModel, ContinuousAdhesionModel, ModeDesign};
+pub use prior::{
+    CoupledPrior, CoupledPriorFit, DEFAULT_LAG_DISTANCE_M, PriorFitOptions, RunWeighting,
+    fit_coupled_prior,
+};
 pub use riccati::{
     CareOptions, CareProblem, CareSolution, CareStatistics, FilterCareProblem, FilterCareSolution,
     SignScaling, StateScaling, solve_care, solve_filter_care,

@@ -36,13 +36,16 @@ use vehicle_dynamics::Vehicle;
 use crate::design::{N_SENSORS, SensorLayout};
 use crate::error::EstimatorError;
 use crate::filter::{Estimate, Estimator, EstimatorGains};
+use crate::prior::CoupledPrior;
 use crate::tuning::EstimatorTuning;
 
 /// The bundled speed schedule (`fixtures/estimator/speed_schedule.toml`).
 pub const DEFAULT_SCHEDULE_TOML: &str =
     include_str!("../../../fixtures/estimator/speed_schedule.toml");
 
-/// One design point: the force prior used around `speed_mps`.
+/// One design point: the force prior used around `speed_mps`, either per-channel
+/// Gauss–Markov (`correlation_time_s`, `force_rms_n`, `torque_rms_nm`, all three) or a
+/// coupled prior (`[point.coupled]`, [`crate::prior::CoupledPrior`]) — exactly one kind.
 ///
 /// | Name | Unit | Range |
 /// |---|---|---|
@@ -50,6 +53,7 @@ pub const DEFAULT_SCHEDULE_TOML: &str =
 /// | `correlation_time_s` | s | [1e-3, 10] |
 /// | `force_rms_n` | N, wheelsets 1–4 | (0, 1e6] |
 /// | `torque_rms_nm` | N·m, wheelsets 1–4 | (0, 1e7] |
+/// | `coupled` | see [`crate::prior::CoupledPrior`] | stable drift, PSD intensity |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
@@ -57,15 +61,21 @@ pub struct SchedulePoint {
     /// Design speed \[m/s\].
     pub speed_mps: f64,
     /// Gauss–Markov correlation time of forces and torques \[s\].
-    pub correlation_time_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_time_s: Option<f64>,
     /// Stationary rms of the lateral-force prior, wheelsets 1–4 \[N\].
-    pub force_rms_n: [f64; 4],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_rms_n: Option<[f64; 4]>,
     /// Stationary rms of the yaw-torque prior, wheelsets 1–4 \[N·m\].
-    pub torque_rms_nm: [f64; 4],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_rms_nm: Option<[f64; 4]>,
+    /// Coupled prior of this design point.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupled: Option<CoupledPrior>,
 }
 
 impl SchedulePoint {
-    /// A design point from its fields.
+    /// A per-channel Gauss–Markov design point from its fields.
     #[must_use]
     pub fn new(
         speed_mps: f64,
@@ -75,9 +85,22 @@ impl SchedulePoint {
     ) -> Self {
         Self {
             speed_mps,
-            correlation_time_s,
-            force_rms_n,
-            torque_rms_nm,
+            correlation_time_s: Some(correlation_time_s),
+            force_rms_n: Some(force_rms_n),
+            torque_rms_nm: Some(torque_rms_nm),
+            coupled: None,
+        }
+    }
+
+    /// A design point with a coupled prior.
+    #[must_use]
+    pub fn coupled(speed_mps: f64, prior: CoupledPrior) -> Self {
+        Self {
+            speed_mps,
+            correlation_time_s: None,
+            force_rms_n: None,
+            torque_rms_nm: None,
+            coupled: Some(prior),
         }
     }
 }
@@ -142,12 +165,23 @@ impl SpeedSchedule {
             });
         }
         let mut last = f64::NEG_INFINITY;
-        for p in &self.point {
-            let mut t = EstimatorTuning::default();
-            t.force_model.design_speed_mps = p.speed_mps;
-            t.force_model.correlation_time_s = p.correlation_time_s;
-            t.force_model.force_rms_n = p.force_rms_n;
-            t.force_model.torque_rms_nm = p.torque_rms_nm;
+        for k in 0..self.point.len() {
+            let p = &self.point[k];
+            let gm = [
+                p.correlation_time_s.is_some(),
+                p.force_rms_n.is_some(),
+                p.torque_rms_nm.is_some(),
+            ];
+            let complete_gm = gm.iter().all(|&b| b);
+            let any_gm = gm.iter().any(|&b| b);
+            if p.coupled.is_some() == any_gm || (any_gm && !complete_gm) {
+                return Err(EstimatorError::InvalidTuning {
+                    field: "point",
+                    value: p.speed_mps,
+                    expected: "per point either correlation_time_s, force_rms_n and torque_rms_nm, or a [point.coupled] table",
+                });
+            }
+            let t = self.tuning_at(&EstimatorTuning::default(), k);
             t.check().map_err(|e| match e {
                 EstimatorError::InvalidTuning {
                     field,
@@ -177,10 +211,18 @@ impl SpeedSchedule {
     fn tuning_at(&self, tuning: &EstimatorTuning, k: usize) -> EstimatorTuning {
         let p = &self.point[k];
         let mut t = *tuning;
-        t.force_model.design_speed_mps = p.speed_mps;
-        t.force_model.correlation_time_s = p.correlation_time_s;
-        t.force_model.force_rms_n = p.force_rms_n;
-        t.force_model.torque_rms_nm = p.torque_rms_nm;
+        let fm = &mut t.force_model;
+        fm.design_speed_mps = p.speed_mps;
+        fm.coupled = p.coupled;
+        if let Some(v) = p.correlation_time_s {
+            fm.correlation_time_s = v;
+        }
+        if let Some(v) = p.force_rms_n {
+            fm.force_rms_n = v;
+        }
+        if let Some(v) = p.torque_rms_nm {
+            fm.torque_rms_nm = v;
+        }
         t
     }
 }

@@ -38,6 +38,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::EstimatorError;
+use crate::prior::CoupledPrior;
 
 /// Default sample rate \[Hz\].
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 200.0;
@@ -116,6 +117,11 @@ pub struct ForceModel {
     /// Band-pass shape: the speed the gains are designed for \[m/s\].
     #[serde(default = "d_speed")]
     pub design_speed_mps: f64,
+    /// Coupled prior (`[force_model.coupled]`): when given, it replaces the per-channel
+    /// prior above (τ, rms and shapes are then unused; the shapes must be
+    /// `gauss-markov`). See [`crate::prior`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupled: Option<CoupledPrior>,
 }
 
 /// Spectral shape of a force prior.
@@ -208,6 +214,7 @@ impl Default for ForceModel {
             centre_wavelength_m: d_wavelength(),
             damping_ratio: d_zeta(),
             design_speed_mps: d_speed(),
+            coupled: None,
         }
     }
 }
@@ -347,6 +354,18 @@ impl EstimatorTuning {
                 true,
                 "(0, 1e7] N·m",
             )?;
+        }
+        if let Some(c) = &fm.coupled {
+            if fm.lateral_shape != ForceShape::GaussMarkov
+                || fm.yaw_shape != ForceShape::GaussMarkov
+            {
+                return Err(EstimatorError::InvalidTuning {
+                    field: "force_model.coupled",
+                    value: f64::NAN,
+                    expected: "lateral_shape and yaw_shape = gauss-markov with a coupled prior",
+                });
+            }
+            c.check()?;
         }
         Ok(())
     }
