@@ -61,6 +61,11 @@ pub enum Command {
     /// weights) on a training sweep of constant-adhesion simulations and write it as TOML.
     Calibrate(crate::calibrate::CalibrateArgs),
 
+    /// Fit the estimator's coupled force prior (one per design speed) to training force
+    /// histories — the built-in simulated set, or CSVs with truth columns — and write it
+    /// as a speed schedule TOML (and optionally a tuning TOML) (docs/estimator.md).
+    FitPrior(crate::fit_prior::FitPriorArgs),
+
     /// Acceptance tables (Markdown) of a sweep summary: pooled confusion matrix, accuracy
     /// per method, by speed, irregularity and condition, delays, false alarms and the
     /// low-adhesion alarm.

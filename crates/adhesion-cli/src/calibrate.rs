@@ -6,12 +6,11 @@
 //! The training seeds must differ from the seeds used to evaluate (the bundled
 //! calibration uses seeds 101–103; the evaluation in docs/classify.md uses 1–…).
 
-use crate::estimate::{Filter, build_gains};
+use crate::estimate::SharedGains;
 use crate::output::{Output, OutputTarget};
 use crate::sweep::{SeedList, parse_seeds};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use estimator::{Estimator, EstimatorGains};
 use fusion::calibration::{FitSettings, Method, TrainingSample};
 use fusion::indicators::{IndicatorBank, IndicatorParams};
 use fusion::{Calibration, ModeModels, ModeTracker};
@@ -73,6 +72,10 @@ pub struct CalibrateArgs {
     /// Calibrate without the multiple-model tracker (IMM and bank).
     #[arg(long)]
     pub no_imm: bool,
+    /// Estimate with the one force prior of the bundled tuning instead of the bundled
+    /// speed schedule (then classify with `--fixed-prior` too).
+    #[arg(long)]
+    pub fixed_prior: bool,
     /// Do not print the per-method training accuracies.
     #[arg(long, short)]
     pub quiet: bool,
@@ -88,7 +91,7 @@ struct TrainingCase {
 fn run_case(
     case: &TrainingCase,
     a: &CalibrateArgs,
-    gains: &Arc<EstimatorGains>,
+    gains: &SharedGains,
     params: &IndicatorParams,
     modes: Option<&Arc<ModeModels>>,
 ) -> Result<Vec<TrainingSample>> {
@@ -105,7 +108,7 @@ fn run_case(
     let sc = &resolved.scenario;
     let dt = 1.0 / sc.sample_rate_hz;
     let sim = Simulation::new(sc).context("simulation")?;
-    let mut filter = Filter::Plain(Estimator::new(gains.clone()));
+    let mut filter = gains.filter();
     let mut bank = IndicatorBank::new(params, dt)?;
     let every = ((a.every / dt).round() as u64).max(1);
     let mut out = Vec::new();
@@ -164,7 +167,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         ..IndicatorParams::default()
     };
     params.check().context("indicator parameters")?;
-    let gains = Arc::new(build_gains(None, None, 1.0 / 200.0)?);
+    let gains = SharedGains::bundled(a.fixed_prior, 1.0 / 200.0)?;
     let modes = if a.no_imm {
         None
     } else {

@@ -42,9 +42,13 @@ pub struct ClassifyArgs {
     /// Estimator tuning TOML (sensor input only).
     #[arg(long)]
     pub tuning: Option<PathBuf>,
-    /// Speed-scheduled estimator gains (sensor input only; see `estimate --schedule`).
-    #[arg(long, num_args = 0..=1)]
+    /// Force prior scheduled by speed, from this TOML (sensor input only; default: the
+    /// bundled schedule unless --tuning or --fixed-prior; see `estimate`).
+    #[arg(long, num_args = 0..=1, conflicts_with = "fixed_prior")]
     pub schedule: Option<Option<PathBuf>>,
+    /// Use the one force prior of the tuning at every speed (sensor input only).
+    #[arg(long)]
+    pub fixed_prior: bool,
     /// Track-data mode: measured alignment CSV (distance_m, alignment_m) along the
     /// input's distance_m, looked up at each wheelset.
     #[arg(long, conflicts_with = "track_from_input")]
@@ -161,8 +165,10 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
             );
         }
     }
-    if !sensor_mode && (args.tuning.is_some() || args.schedule.is_some()) {
-        bail!("{name}: --tuning/--schedule apply to sensor input only (this is an estimates CSV)");
+    if !sensor_mode && (args.tuning.is_some() || args.schedule.is_some() || args.fixed_prior) {
+        bail!(
+            "{name}: --tuning/--schedule/--fixed-prior apply to sensor input only (this is an estimates CSV)"
+        );
     }
     let value_idx: Vec<usize> = if sensor_mode {
         sensor_names
@@ -255,7 +261,12 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
         Filter::new(
             args.vehicle.as_ref(),
             args.tuning.as_ref(),
-            args.schedule.as_ref().map(Option::as_ref),
+            crate::estimate::schedule_choice(
+                args.tuning.as_ref(),
+                args.schedule.as_ref().map(Option::as_ref),
+                args.fixed_prior,
+                true,
+            ),
             dt,
         )?
     } else {

@@ -79,11 +79,16 @@ pub struct EstimateArgs {
     /// lag of 0.3 s lifts R² markedly (docs/estimator.md).
     #[arg(long, default_value = "0", value_parser = float_in(0.0, 10.0, "s"))]
     pub lag: f64,
-    /// Use gains scheduled by speed (the `speed_mps` column): the bundled schedule
-    /// (fixtures/estimator/speed_schedule.toml) or the given TOML. More robust across
-    /// 20-50 m/s, a little weaker on dry rail at 30 m/s (docs/estimator.md). Not with --lag.
-    #[arg(long, num_args = 0..=1, conflicts_with = "lag")]
+    /// Force prior scheduled by speed (the `speed_mps` column): the bundled schedule
+    /// (fixtures/estimator/speed_schedule.toml, the default whenever the input has
+    /// speed_mps and no --tuning is given) or the given TOML (docs/estimator.md). With
+    /// --lag the smoother uses the design point nearest to the first row's speed.
+    #[arg(long, num_args = 0..=1, conflicts_with = "fixed_prior")]
     pub schedule: Option<Option<PathBuf>>,
+    /// Use the one force prior of the tuning (bundled default.toml or --tuning) at every
+    /// speed instead of the speed schedule.
+    #[arg(long)]
+    pub fixed_prior: bool,
     /// Extra numeric input columns to copy to the output (comma separated), e.g. truth
     /// states for a later `analyze traction`. distance_m and speed_mps are always copied
     /// when present.
@@ -211,6 +216,80 @@ pub fn build_gains(
     EstimatorGains::new(&vehicle, &tuning, &SensorLayout::default()).context("estimator gains")
 }
 
+/// Which force prior the estimator uses — the one rule every command shares:
+/// `--fixed-prior` → the tuning's one prior; `--schedule [FILE]` → that schedule; a
+/// `--tuning FILE` alone → its one prior (a custom tuning is not overridden); otherwise
+/// the bundled speed schedule when the speed is known, else the bundled tuning.
+/// Returns `None` for a fixed prior, `Some(file)` for a schedule (`None` = bundled).
+pub fn schedule_choice<'a>(
+    tuning: Option<&'a PathBuf>,
+    schedule: Option<Option<&'a PathBuf>>,
+    fixed: bool,
+    have_speed: bool,
+) -> Option<Option<&'a PathBuf>> {
+    if fixed {
+        return None;
+    }
+    if let Some(s) = schedule {
+        return Some(s);
+    }
+    if tuning.is_some() || !have_speed {
+        return None;
+    }
+    Some(None)
+}
+
+/// Loads the vehicle, the tuning and a schedule (bundled when `file` is None) and
+/// computes the gains of every design point for sample interval `dt`.
+pub fn build_scheduled_gains(
+    vehicle: Option<&PathBuf>,
+    tuning: Option<&PathBuf>,
+    file: Option<&PathBuf>,
+    dt: f64,
+) -> Result<ScheduledGains> {
+    let (v, t) = load_design(vehicle, tuning, dt)?;
+    let sched = match file {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read schedule file {}", p.display()))?;
+            SpeedSchedule::from_toml_str(&text)
+                .with_context(|| format!("in schedule file {}", p.display()))?
+        }
+        None => SpeedSchedule::bundled_default().context("bundled speed schedule")?,
+    };
+    ScheduledGains::new(&v, &t, &SensorLayout::default(), &sched)
+        .context("scheduled estimator gains")
+}
+
+/// Gains computed once and shared by many filters (sweep cases, training runs).
+#[derive(Clone)]
+pub enum SharedGains {
+    /// One design.
+    Plain(Arc<EstimatorGains>),
+    /// A speed schedule.
+    Scheduled(Arc<ScheduledGains>),
+}
+
+impl SharedGains {
+    /// The bundled design for the bundled vehicle at sample interval `dt`: the speed
+    /// schedule, or the one prior of default.toml with `fixed_prior`.
+    pub fn bundled(fixed_prior: bool, dt: f64) -> Result<Self> {
+        Ok(if fixed_prior {
+            Self::Plain(Arc::new(build_gains(None, None, dt)?))
+        } else {
+            Self::Scheduled(Arc::new(build_scheduled_gains(None, None, None, dt)?))
+        })
+    }
+
+    /// A fresh filter on these gains.
+    pub fn filter(&self) -> Filter {
+        match self {
+            Self::Plain(g) => Filter::Plain(Estimator::new(g.clone())),
+            Self::Scheduled(g) => Filter::Scheduled(ScheduledEstimator::new(g.clone())),
+        }
+    }
+}
+
 /// The causal filter: one static design, or gains scheduled by speed.
 pub enum Filter {
     /// One design (the bundled tuning's).
@@ -221,7 +300,8 @@ pub enum Filter {
 
 impl Filter {
     /// Builds the filter; `schedule` = None for the plain design, Some(None) for the
-    /// bundled speed schedule, Some(Some(file)) for a schedule TOML.
+    /// bundled speed schedule, Some(Some(file)) for a schedule TOML (see
+    /// [`schedule_choice`]).
     pub fn new(
         vehicle: Option<&PathBuf>,
         tuning: Option<&PathBuf>,
@@ -232,22 +312,9 @@ impl Filter {
             None => Ok(Self::Plain(Estimator::new(Arc::new(build_gains(
                 vehicle, tuning, dt,
             )?)))),
-            Some(file) => {
-                let (v, t) = load_design(vehicle, tuning, dt)?;
-                let sched = match file {
-                    Some(p) => {
-                        let text = std::fs::read_to_string(p).with_context(|| {
-                            format!("cannot read schedule file {}", p.display())
-                        })?;
-                        SpeedSchedule::from_toml_str(&text)
-                            .with_context(|| format!("in schedule file {}", p.display()))?
-                    }
-                    None => SpeedSchedule::bundled_default().context("bundled speed schedule")?,
-                };
-                let g = ScheduledGains::new(&v, &t, &SensorLayout::default(), &sched)
-                    .context("scheduled estimator gains")?;
-                Ok(Self::Scheduled(ScheduledEstimator::new(Arc::new(g))))
-            }
+            Some(file) => Ok(Self::Scheduled(ScheduledEstimator::new(Arc::new(
+                build_scheduled_gains(vehicle, tuning, file, dt)?,
+            )))),
         }
     }
 
@@ -375,30 +442,43 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             first[1].0
         );
     }
-    let gains = Arc::new(build_gains(
-        args.vehicle.as_ref(),
-        args.tuning.as_ref(),
-        dt,
-    )?);
-    let lag_samples = (args.lag / dt).round() as usize;
-    let mut smoother = if lag_samples > 0 {
-        Some(FixedLagSmoother::new(gains.clone(), lag_samples).context("smoother")?)
-    } else {
-        None
-    };
-    let mut est = match &args.schedule {
-        None => Filter::Plain(Estimator::new(gains)),
-        Some(file) => Filter::new(
-            args.vehicle.as_ref(),
-            args.tuning.as_ref(),
-            Some(file.as_ref()),
-            dt,
-        )?,
-    };
     let speed_pos = pass.iter().position(|c| *c == "speed_mps");
     if args.schedule.is_some() && speed_pos.is_none() {
         bail!("{name}: --schedule needs a speed_mps column in the input");
     }
+    let choice = schedule_choice(
+        args.tuning.as_ref(),
+        args.schedule.as_ref().map(Option::as_ref),
+        args.fixed_prior,
+        speed_pos.is_some(),
+    );
+    let lag_samples = (args.lag / dt).round() as usize;
+    let (mut est, smoother_gains) = match choice {
+        None => {
+            let g = Arc::new(build_gains(
+                args.vehicle.as_ref(),
+                args.tuning.as_ref(),
+                dt,
+            )?);
+            (Filter::Plain(Estimator::new(g.clone())), g)
+        }
+        Some(file) => {
+            let g = Arc::new(build_scheduled_gains(
+                args.vehicle.as_ref(),
+                args.tuning.as_ref(),
+                file,
+                dt,
+            )?);
+            let v0 = speed_pos.map_or(f64::NAN, |i| first[0].2[i]);
+            let sg = g.gains_for_speed(v0).clone();
+            (Filter::Scheduled(ScheduledEstimator::new(g)), sg)
+        }
+    };
+    let mut smoother = if lag_samples > 0 {
+        Some(FixedLagSmoother::new(smoother_gains, lag_samples).context("smoother")?)
+    } else {
+        None
+    };
     // Offline (smoother) mode keeps every row: (time, pass-through, truth, sensors).
     let mut stored: Vec<(f64, Vec<f64>, Option<Vec<f64>>)> = Vec::new();
     let mut stored_sensors: Vec<[f64; 14]> = Vec::new();

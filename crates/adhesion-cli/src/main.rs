@@ -14,6 +14,7 @@ mod compare;
 mod creep_curve;
 mod estimate;
 mod evaluate;
+mod fit_prior;
 mod output;
 mod pipeline;
 mod run;
@@ -34,6 +35,7 @@ fn main() -> ExitCode {
         args::Command::Run(a) => run::run(&a),
         args::Command::Classify(a) => classify::run(&a),
         args::Command::Calibrate(a) => calibrate::run(&a),
+        args::Command::FitPrior(a) => fit_prior::run(&a),
         args::Command::Summarize(a) => summarize::run(&a),
         args::Command::Merge(a) => sweep::merge(&a),
         args::Command::Sweep(a) => match sweep::run(&a) {

@@ -32,9 +32,13 @@ pub struct RunArgs {
     /// Estimator tuning TOML; default fixtures/estimator/default.toml.
     #[arg(long)]
     pub tuning: Option<std::path::PathBuf>,
-    /// Gains scheduled by speed: the bundled schedule or the given TOML (see `estimate`).
-    #[arg(long, num_args = 0..=1)]
+    /// Force prior scheduled by speed: the given TOML (default: the bundled schedule,
+    /// unless --tuning or --fixed-prior; see `estimate`).
+    #[arg(long, num_args = 0..=1, conflicts_with = "fixed_prior")]
     pub schedule: Option<Option<std::path::PathBuf>>,
+    /// Use the one force prior of the tuning at every speed (see `estimate`).
+    #[arg(long)]
+    pub fixed_prior: bool,
     /// Classification options.
     #[command(flatten)]
     pub classify: ClassifyOptions,
@@ -254,7 +258,12 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let filter = Filter::new(
         args.scenario.vehicle.as_ref(),
         args.tuning.as_ref(),
-        args.schedule.as_ref().map(Option::as_ref),
+        crate::estimate::schedule_choice(
+            args.tuning.as_ref(),
+            args.schedule.as_ref().map(Option::as_ref),
+            args.fixed_prior,
+            true,
+        ),
         dt,
     )?;
     let vehicle = Vehicle::new(sc.vehicle.clone()).context("vehicle")?;

@@ -12,13 +12,12 @@
 //! * `--shard K/N` runs the cases with index ≡ K − 1 (mod N); `merge` joins shard files
 //!   back into case order.
 
-use crate::estimate::{Filter, build_gains, channel_names};
+use crate::estimate::{SharedGains, channel_names};
 use crate::pipeline::ClassifyOptions;
 use crate::run::{ChainSetup, Outcome, run_chain};
 use crate::simulate::resolve_file;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use estimator::{Estimator, EstimatorGains};
 use fusion::calibration::Method;
 use fusion::{EvaluateParams, Evaluation};
 use rand_chacha::ChaCha8Rng;
@@ -28,7 +27,7 @@ use std::collections::BTreeMap;
 use std::fs::OpenOptions;
 use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
+use std::sync::Mutex;
 use vehicle_dynamics::scenario::Patch;
 use vehicle_dynamics::{ScenarioFile, Simulation};
 
@@ -61,6 +60,10 @@ pub struct SweepArgs {
     /// Track-data mode (the simulated track as the measured track profile).
     #[arg(long)]
     pub track: bool,
+    /// Estimate with the one force prior of the bundled tuning instead of the bundled
+    /// speed schedule (the calibration should then be made with it too).
+    #[arg(long)]
+    pub fixed_prior: bool,
     /// Settling time excluded from the classification scores [s].
     #[arg(long, default_value = "10", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub evaluate_settle: f64,
@@ -290,7 +293,7 @@ fn outcome_cells(o: &Outcome) -> Vec<String> {
     cells
 }
 
-fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>, setup: &ChainSetup) -> String {
+fn run_case(case: &Case, a: &SweepArgs, gains: &SharedGains, setup: &ChainSetup) -> String {
     let started = std::time::Instant::now();
     let result = (|| -> Result<String> {
         let mut f = ScenarioFile {
@@ -317,7 +320,7 @@ fn run_case(case: &Case, a: &SweepArgs, gains: &Arc<EstimatorGains>, setup: &Cha
         let o = run_chain(
             &sim,
             &resolved.scenario,
-            Filter::Plain(Estimator::new(gains.clone())),
+            gains.filter(),
             setup,
             sink.as_mut(),
         )?;
@@ -429,7 +432,7 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         0
     };
     let todo = &mine[done..];
-    let gains = Arc::new(build_gains(None, None, 1.0 / 200.0)?);
+    let gains = SharedGains::bundled(a.fixed_prior, 1.0 / 200.0)?;
     let setup = ChainSetup::new(
         &a.classify,
         &vehicle_dynamics::Vehicle::mk3(),

@@ -267,14 +267,28 @@ fn speed_scheduled_gains_run_and_need_the_speed_column() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    // Same rows as the plain design, different (scheduled) numbers.
-    let plain = estimate(&input, &[]);
+    // With speed_mps in the input the bundled schedule is the default.
+    let default = estimate(&input, &[]);
+    assert_eq!(out.stdout, default.stdout);
+    // The one prior of the tuning: same rows, different numbers at 45 m/s; an explicit
+    // --tuning alone is a fixed prior too.
+    let fixed = estimate(&input, &["--fixed-prior"]);
+    assert!(fixed.status.success());
     assert_eq!(
         String::from_utf8_lossy(&out.stdout).lines().count(),
-        String::from_utf8_lossy(&plain.stdout).lines().count()
+        String::from_utf8_lossy(&fixed.stdout).lines().count()
     );
-    assert_ne!(out.stdout, plain.stdout);
-    // Without speed_mps the schedule cannot be used.
+    assert_ne!(out.stdout, fixed.stdout);
+    let bundled = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/estimator/default.toml"
+    );
+    let tuned = estimate(&input, &["--tuning", bundled]);
+    assert_eq!(tuned.stdout, fixed.stdout);
+    let both = estimate(&input, &["--schedule", "--fixed-prior"]);
+    assert!(!both.status.success());
+    // Without speed_mps the schedule cannot be used; the default falls back to the
+    // tuning's one prior.
     let text = std::fs::read_to_string(&input).unwrap();
     let no_speed = text.replace("speed_mps", "velocity");
     let p = dir.path().join("ns.csv");
@@ -282,4 +296,16 @@ fn speed_scheduled_gains_run_and_need_the_speed_column() {
     let bad = estimate(&p, &["--schedule"]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("speed_mps"));
+    let fallback = estimate(&p, &[]);
+    assert!(fallback.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&fallback.stdout)
+            .lines()
+            .nth(5)
+            .map(|l| l.split(',').skip(2).collect::<Vec<_>>().join(",")),
+        String::from_utf8_lossy(&fixed.stdout)
+            .lines()
+            .nth(5)
+            .map(|l| l.split(',').skip(3).collect::<Vec<_>>().join(","))
+    );
 }

@@ -1,19 +1,20 @@
 //! R² acceptance on simulated data: seeded 20 s runs at 30 m/s, full-scale irregularity,
-//! default sensor noise, first 2 s discarded (settling), the bundled default tuning.
+//! default sensor noise, first 2 s discarded (settling). Seed 1: the bundled priors are
+//! fitted on seeds 2–3 (`adhesion-cli fit-prior`), so these runs are held out.
 //!
 //! The issue's targets (every channel): ≥ 0.70 dry and wet, ≥ 0.50 low, ≥ 0.35 very low.
-//! Measured on these runs: the causal filter (default, Kalman–Bucy ZOH) does NOT reach
-//! them on the leading wheelsets' lateral force (F1, F3) in dry and wet and on M1 in
-//! very low (low passes, M3 at 0.506);
-//! the fixed-lag smoother (0.3 s lag) reaches them in dry, low and very low but not on
-//! F1, F3 in wet (0.60, 0.67). These shortfalls are written out below as `KNOWN_SHORTFALLS` (measured
-//! value and a regression floor); every other channel is held to the issue's target.
-//! `issue_targets_strict` (ignored) asserts the targets on every channel and fails today.
 //!
-//! The speed-scheduled estimator (`ScheduledEstimator` on the bundled schedule, here its
-//! 30 m/s design point) is held the same way: it reaches very low M1 with the causal
-//! filter (0.516) and wet F1 with the smoother (0.712), and misses dry/wet F1, F3 with the
-//! causal filter and dry F3 (0.695), wet F3 (0.635) with the smoother.
+//! * "filter" / "smoother": the bundled tuning (coupled prior fitted at 30 m/s; the
+//!   bundled schedule's 30 m/s point is the same prior, checked below), causal
+//!   Kalman–Bucy filter and the fixed-lag smoother (0.3 s). The smoother reaches every
+//!   target (`issue_targets_smoother`); the causal filter every one but the leading
+//!   wheelsets' lateral force in wet (`KNOWN_SHORTFALLS`).
+//! * "per-channel filter" / "per-channel smoother": the earlier independent Gauss–Markov
+//!   prior (`EstimatorTuning::default()`), kept as a comparison and held to its measured
+//!   values where it misses.
+//!
+//! Shortfalls carry the measured value and a regression floor (measured − 0.05: margin for
+//! rounding-level changes in the gains, not for the physics).
 #![allow(clippy::unwrap_used)]
 
 use std::sync::Arc;
@@ -34,23 +35,18 @@ const CONDITIONS: [(&str, f64); 4] = [
 ];
 
 /// (condition, estimator, channel 0..8, regression floor): channels that miss the
-/// issue's target. Floors are the values measured on these 20 s runs minus 0.05
-/// (margin for rounding-level changes in the gains, not for the physics).
+/// issue's target (measured values in the comments).
 const KNOWN_SHORTFALLS: &[(&str, &str, usize, f64)] = &[
-    ("dry", "filter", 0, 0.32),      // measured 0.376
-    ("dry", "filter", 2, 0.32),      // measured 0.370
-    ("wet", "filter", 0, 0.31),      // measured 0.365
-    ("wet", "filter", 2, 0.19),      // measured 0.249
-    ("wet", "smoother", 0, 0.55),    // measured 0.600
-    ("wet", "smoother", 2, 0.61),    // measured 0.667
-    ("very-low", "filter", 4, 0.19), // measured 0.246 (M1)
-    // The speed-scheduled estimator (bundled `speed_schedule.toml`, 30 m/s point):
-    ("dry", "scheduled filter", 0, 0.22),   // measured 0.274
-    ("dry", "scheduled filter", 2, 0.21),   // measured 0.269
-    ("dry", "scheduled smoother", 2, 0.64), // measured 0.695
-    ("wet", "scheduled filter", 0, 0.48),   // measured 0.530
-    ("wet", "scheduled filter", 2, 0.27),   // measured 0.324
-    ("wet", "scheduled smoother", 2, 0.58), // measured 0.635
+    ("wet", "filter", 0, 0.55), // measured 0.608
+    ("wet", "filter", 2, 0.63), // measured 0.688
+    // The per-channel Gauss–Markov prior, for comparison:
+    ("dry", "per-channel filter", 0, 0.32),   // measured 0.376
+    ("dry", "per-channel filter", 2, 0.32),   // measured 0.370
+    ("wet", "per-channel filter", 0, 0.31),   // measured 0.365
+    ("wet", "per-channel filter", 2, 0.19),   // measured 0.249
+    ("wet", "per-channel smoother", 0, 0.55), // measured 0.600
+    ("wet", "per-channel smoother", 2, 0.61), // measured 0.667
+    ("very-low", "per-channel filter", 4, 0.19), // measured 0.246 (M1)
 ];
 
 fn run(cond: &str) -> Vec<Sample> {
@@ -80,23 +76,20 @@ fn r2(samples: &[Sample], est: &[Estimate]) -> [f64; 8] {
     })
 }
 
-/// Per condition: (condition, target, filter, smoother, scheduled filter, scheduled
-/// smoother) R² of the 8 channels.
-type R2Row = (&'static str, f64, [f64; 8], [f64; 8], [f64; 8], [f64; 8]);
+/// Per condition: (condition, target, [(estimator, R² of the 8 channels)]).
+type R2Row = (&'static str, f64, Vec<(&'static str, [f64; 8])>);
 
 fn all_r2() -> Vec<R2Row> {
-    let gains = Arc::new(
-        EstimatorGains::new(
-            &Vehicle::mk3(),
-            &EstimatorTuning::default(),
-            &SensorLayout::all(),
-        )
-        .unwrap(),
+    let vehicle = Vehicle::mk3();
+    let bundled = EstimatorTuning::bundled_default().unwrap();
+    let gains = Arc::new(EstimatorGains::new(&vehicle, &bundled, &SensorLayout::all()).unwrap());
+    let per_channel = Arc::new(
+        EstimatorGains::new(&vehicle, &EstimatorTuning::default(), &SensorLayout::all()).unwrap(),
     );
     let sched = Arc::new(
         ScheduledGains::new(
-            &Vehicle::mk3(),
-            &EstimatorTuning::default(),
+            &vehicle,
+            &bundled,
             &SensorLayout::all(),
             &SpeedSchedule::bundled_default().unwrap(),
         )
@@ -108,22 +101,27 @@ fn all_r2() -> Vec<R2Row> {
             let samples = run(cond);
             let rows: Vec<[f64; 14]> = samples.iter().map(|s| s.sensors.values()).collect();
             let filt = Estimator::new(gains.clone()).estimate(&rows);
+            // The scenario's speed is 30 m/s (checked in `run`): the schedule's 30 m/s
+            // point is the bundled tuning's prior, so the scheduled filter is the same.
+            let sfilt =
+                ScheduledEstimator::new(sched.clone()).estimate_at_constant_speed(&rows, 30.0);
+            assert_eq!(filt, sfilt, "schedule at 30 m/s = bundled tuning");
             let smooth = FixedLagSmoother::new(gains.clone(), 60)
                 .unwrap()
                 .smooth(&rows);
-            // The scenario's default speed is 30 m/s (checked in `run`).
-            let sfilt =
-                ScheduledEstimator::new(sched.clone()).estimate_at_constant_speed(&rows, 30.0);
-            let ssmooth = FixedLagSmoother::new(sched.gains_for_speed(30.0).clone(), 60)
+            let pfilt = Estimator::new(per_channel.clone()).estimate(&rows);
+            let psmooth = FixedLagSmoother::new(per_channel.clone(), 60)
                 .unwrap()
                 .smooth(&rows);
             (
                 cond,
                 target,
-                r2(&samples, &filt),
-                r2(&samples, &smooth),
-                r2(&samples, &sfilt),
-                r2(&samples, &ssmooth),
+                vec![
+                    ("filter", r2(&samples, &filt)),
+                    ("smoother", r2(&samples, &smooth)),
+                    ("per-channel filter", r2(&samples, &pfilt)),
+                    ("per-channel smoother", r2(&samples, &psmooth)),
+                ],
             )
         })
         .collect()
@@ -132,14 +130,9 @@ fn all_r2() -> Vec<R2Row> {
 #[test]
 fn r2_acceptance_with_known_shortfalls() {
     let mut failures = Vec::new();
-    for (cond, target, filt, smooth, sfilt, ssmooth) in all_r2() {
-        for (kind, vals) in [
-            ("filter", filt),
-            ("smoother", smooth),
-            ("scheduled filter", sfilt),
-            ("scheduled smoother", ssmooth),
-        ] {
-            eprintln!("{cond:>9} {kind:>8}: {vals:.3?}");
+    for (cond, target, rows) in all_r2() {
+        for (kind, vals) in rows {
+            eprintln!("{cond:>9} {kind:>20}: {vals:.3?}");
             for (ch, &v) in vals.iter().enumerate() {
                 let floor = KNOWN_SHORTFALLS
                     .iter()
@@ -154,10 +147,11 @@ fn r2_acceptance_with_known_shortfalls() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// The issue's targets on every channel, with the bundled prior and the 0.3 s smoother.
 #[test]
-#[ignore = "the issue's targets are not all reached yet (see KNOWN_SHORTFALLS)"]
-fn issue_targets_strict() {
-    for (cond, target, _filt, smooth, _sfilt, _ssmooth) in all_r2() {
+fn issue_targets_smoother() {
+    for (cond, target, rows) in all_r2() {
+        let smooth = rows.iter().find(|r| r.0 == "smoother").unwrap().1;
         for (ch, &v) in smooth.iter().enumerate() {
             assert!(
                 v >= target,

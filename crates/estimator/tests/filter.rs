@@ -389,14 +389,17 @@ fn smoother_matches_naive_rts() {
     assert!(FixedLagSmoother::new(g, 0).is_err());
 }
 
-/// Tuning TOML: the bundled file is the default; unknown keys and bad values are refused
-/// with the field named.
+/// Tuning TOML: the bundled file is the default plus the fitted coupled prior; unknown
+/// keys and bad values are refused with the field named.
 #[test]
 fn tuning_toml() {
-    assert_eq!(
-        EstimatorTuning::bundled_default().unwrap(),
-        EstimatorTuning::default()
+    let mut bundled = EstimatorTuning::bundled_default().unwrap();
+    assert!(
+        bundled.force_model.coupled.is_some(),
+        "the bundled prior is coupled"
     );
+    bundled.force_model.coupled = None;
+    assert_eq!(bundled, EstimatorTuning::default());
     let t = EstimatorTuning::from_toml_str("[sensors]\naccel_noise_mps2 = 0.01\n").unwrap();
     assert_eq!(t.sensors.accel_noise_mps2, 0.01);
     assert!(matches!(
