@@ -30,6 +30,19 @@
 //! rescales `Q ← D Q D` so the model's stationary variances equal the empirical ones),
 //! `NEGFIX` (`abs`: a negative real companion eigenvalue `λ` is moved to `|λ|`; `tiny`:
 //! to 1e-3).
+//!
+//! # Findings (2026-12-13, held-out seeds 1, 4, 5; min R² over the 8 channels)
+//!
+//! Best: `VARIANT=var2 LAGDIST=1.2 QSCALE=1` (lag 8 samples at 30 m/s, chosen on seed 1):
+//! passes issue #4 at 30 m/s ×1 on seeds 1, 4, 5 (wet 0.77/0.74/0.71 against 0.69/0.68/
+//! 0.60 for `gm1`), and is better than `gm1` at ×0.5 and ×2 on every condition and
+//! seed. Weak points: the lag dependence is erratic (lag 7 and 9 are much worse than
+//! 8 and 10 at 30 m/s), the Lyapunov intensity is strongly indefinite (min/max
+//! eigenvalue ≈ −0.9) and its PSD projection inflates the prior's variance 1.1–2.5×,
+//! and very low is worse than `gm1` at 20 m/s (both lag distances) and at 50 m/s with
+//! lag 5 (1.2 m; better with lag 6, 1.5 m). `QSCALE=0.5` gives more
+//! margin at ×1 but is worse than `gm1` at ×2 on low and very low. `cd2` is unstable,
+//! `QMODE=f|hidden` and `VARMATCH=1` are much worse, `var3` is not better.
 use std::error::Error;
 use std::sync::Arc;
 
