@@ -24,12 +24,17 @@ fn rows(n: usize) -> Vec<[f64; 14]> {
 
 fn bench(c: &mut Criterion) {
     let vehicle = Vehicle::mk3();
-    let tuning = EstimatorTuning::default();
+    // The bundled tuning (coupled force prior) and the bundled schedule.
+    let tuning = EstimatorTuning::bundled_default().expect("bundled tuning");
     let layout = SensorLayout::all();
     let mut g = c.benchmark_group("gains");
     g.sample_size(10);
     g.bench_function("design_care_dare", |b| {
         b.iter(|| EstimatorGains::new(black_box(&vehicle), &tuning, &layout).expect("gains"))
+    });
+    g.bench_function("design_care_dare_per_channel_prior", |b| {
+        let t = EstimatorTuning::default();
+        b.iter(|| EstimatorGains::new(black_box(&vehicle), &t, &layout).expect("gains"))
     });
     g.bench_function("scheduled_5_points", |b| {
         let schedule = SpeedSchedule::bundled_default().expect("schedule");

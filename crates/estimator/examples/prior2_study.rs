@@ -99,50 +99,11 @@ fn inv(a: &DMatrix<f64>) -> Res<DMatrix<f64>> {
 }
 
 /// Principal square root by the Denman–Beavers iteration.
-fn sqrtm(a: &DMatrix<f64>) -> Res<DMatrix<f64>> {
-    let n = a.nrows();
-    let mut y = a.clone();
-    let mut z = DMatrix::<f64>::identity(n, n);
-    for _ in 0..100 {
-        let yi = inv(&y)?;
-        let zi = inv(&z)?;
-        let y2 = (&y + &zi) * 0.5;
-        let z2 = (&z + &yi) * 0.5;
-        let d = (&y2 - &y).norm();
-        y = y2;
-        z = z2;
-        if d < 1e-14 * y.norm() {
-            return Ok(y);
-        }
-    }
-    Err("sqrtm did not converge (eigenvalue on the negative real axis?)".into())
-}
-
-/// Principal logarithm: inverse scaling and squaring, then the Mercator series.
+/// The library's principal logarithm ([`estimator::logm`]).
 fn logm(a: &DMatrix<f64>) -> Res<DMatrix<f64>> {
-    let n = a.nrows();
-    let id = DMatrix::<f64>::identity(n, n);
-    let mut x = a.clone();
-    let mut k = 0;
-    while (&x - &id).norm() > 0.05 {
-        x = sqrtm(&x)?;
-        k += 1;
-        if k > 60 {
-            return Err("logm: too many square roots".into());
-        }
-    }
-    let e = &x - &id;
-    let mut term = e.clone();
-    let mut sum = DMatrix::<f64>::zeros(n, n);
-    for j in 1..60 {
-        let s = if j % 2 == 1 { 1.0 } else { -1.0 };
-        sum += &term * (s / f64::from(j));
-        term = &term * &e;
-    }
-    Ok(sum * 2f64.powi(k))
+    Ok(estimator::logm(a)?)
 }
 
-/// Symmetric part projected on PSD with eigenvalues floored at `floor × max`.
 fn psd(q: &DMatrix<f64>, floor: f64) -> (DMatrix<f64>, f64) {
     let q = (q + q.transpose()) * 0.5;
     let eig = q.symmetric_eigen();

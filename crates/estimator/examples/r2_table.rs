@@ -3,13 +3,15 @@
 //!
 //! `CARGO_TARGET_DIR=/work/target-estimator cargo run --release -p estimator --example r2_table`
 //!
-//! Each case: seeded 30 s run (seed 1), first 2 s discarded (filter settling). The tuning is
-//! the bundled default with its sensor noise set to the simulated noise (the sensor model
-//! is known); the force prior is the same for every case. "filter" is the causal
-//! default filter (Kalman–Bucy, exact ZOH discretisation), "smoother" the fixed-lag
-//! smoother with a 0.3 s lag (60 samples). "scheduled": the same two on the bundled
-//! speed schedule (`ScheduledEstimator::update_at_speed` with the run's speed; the
-//! smoother on `ScheduledGains::gains_for_speed`).
+//! Each case: seeded 30 s run (seed 1; the bundled priors are fitted on seeds 2–3), first
+//! 2 s discarded (filter settling); the sensor noise of the tuning is set to the simulated
+//! noise (the sensor model is known). "per-channel": the independent Gauss–Markov prior
+//! (`EstimatorTuning::default()`, one prior for every speed), the earlier default.
+//! "coupled": the bundled estimator — the speed schedule of coupled priors
+//! (`ScheduledEstimator::update_at_speed` with the run's speed; at 30 m/s the bundled
+//! tuning's prior). "filter" is the causal Kalman–Bucy filter (exact ZOH), "smoother" the
+//! fixed-lag smoother with a 0.3 s lag (60 samples) on the same gains (for the schedule,
+//! `ScheduledGains::gains_for_speed`).
 use std::sync::Arc;
 
 use contact_model::AdhesionSet;
@@ -56,7 +58,7 @@ fn fmt(r: &[f64; 8]) -> String {
 fn main() {
     let vehicle = Vehicle::mk3();
     println!(
-        "| condition | speed m/s | irregularity | noise | filter min R² (channel) | filter mean | smoother min R² (channel) | smoother mean | scheduled filter min R² (channel) | sch. filter mean | scheduled smoother min R² (channel) | sch. smoother mean |"
+        "| condition | speed m/s | irregularity | noise | per-channel filter min R² (channel) | mean | per-channel smoother min R² (channel) | mean | **coupled filter** min R² (channel) | mean | **coupled smoother** min R² (channel) | mean |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     let schedule = SpeedSchedule::bundled_default().expect("bundled schedule");
@@ -66,8 +68,10 @@ fn main() {
         tuning.sensors.gyro_noise_radps *= noise;
         let gains =
             Arc::new(EstimatorGains::new(&vehicle, &tuning, &SensorLayout::all()).expect("gains"));
+        let mut bundled = EstimatorTuning::bundled_default().expect("bundled tuning");
+        bundled.sensors = tuning.sensors;
         let sched = Arc::new(
-            ScheduledGains::new(&vehicle, &tuning, &SensorLayout::all(), &schedule)
+            ScheduledGains::new(&vehicle, &bundled, &SensorLayout::all(), &schedule)
                 .expect("scheduled gains"),
         );
         for cond in ["dry", "wet", "low", "very-low"] {
