@@ -123,13 +123,13 @@ sweep-demo:
         --seeds 1..2 --duration 60 --output {{out}}/sweep-demo.csv
     {{fig}} render docs/figures/specs/sweep-demo.toml
 
-# Re-fit the bundled classifier calibration on its training sweep (seeds 101-102).
 # The estimator's coupled force priors (fixtures/estimator/speed_schedule.toml and the
 # prior in default.toml), fitted on simulated training runs (seeds 2-3); then recalibrate
 # the classifier (`just calibrate`), which is trained on the estimates.
 fit-prior:
     {{cli}} fit-prior --output fixtures/estimator/speed_schedule.toml --tuning-output fixtures/estimator/default.toml
 
+# Re-fit the bundled classifier calibration on its training sweep (seeds 101-102).
 calibrate:
     {{cli}} calibrate --output fixtures/calibration/mk3.toml
 
