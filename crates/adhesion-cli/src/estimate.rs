@@ -74,8 +74,9 @@ pub struct EstimateArgs {
     /// When truth columns are present: write R² per channel to this CSV.
     #[arg(long)]
     pub r2_output: Option<PathBuf>,
-    /// Offline mode: a fixed-lag (Rauch–Tung–Striebel) smoother with this lag [s], 0–10
-    /// (0 = the causal filter, streaming). The smoother reads the whole input first; a
+    /// A fixed-lag (Rauch–Tung–Striebel) smoother with this lag [s], 0–10 (0 = the causal
+    /// filter). Still streaming: each row's estimate is written `lag` later (the last rows
+    /// at the end of the input, smoothed with the future there is); a
     /// lag of 0.3 s lifts R² markedly (docs/estimator.md).
     #[arg(long, default_value = "0", value_parser = float_in(0.0, 10.0, "s"))]
     pub lag: f64,
@@ -479,9 +480,12 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     } else {
         None
     };
-    // Offline (smoother) mode keeps every row: (time, pass-through, truth, sensors).
-    let mut stored: Vec<(f64, Vec<f64>, Option<Vec<f64>>)> = Vec::new();
-    let mut stored_sensors: Vec<[f64; 14]> = Vec::new();
+    // Smoother mode: the rows waiting for their estimate (time, pass-through, truth),
+    // oldest first, at most `lag + 1`; their buffers are recycled.
+    type Waiting = (f64, Vec<f64>, Option<Vec<f64>>);
+    let mut waiting: std::collections::VecDeque<Waiting> =
+        std::collections::VecDeque::with_capacity(lag_samples + 1);
+    let mut spare: Vec<Waiting> = Vec::new();
 
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
     writeln!(out, "{}", header(&pass))?;
@@ -549,9 +553,27 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             gaps += 1;
         }
         rows += 1;
-        if lag_samples > 0 {
-            stored.push((t, passv.to_vec(), truth.map(<[f64]>::to_vec)));
-            stored_sensors.push(sensors);
+        if let Some(sm) = smoother.as_mut() {
+            let mut w = spare.pop().unwrap_or_default();
+            w.0 = t;
+            w.1.clear();
+            w.1.extend_from_slice(passv);
+            match (truth, &mut w.2) {
+                (Some(tr), Some(buf)) => {
+                    buf.clear();
+                    buf.extend_from_slice(tr);
+                }
+                (Some(tr), slot) => *slot = Some(tr.to_vec()),
+                (None, slot) => *slot = None,
+            }
+            waiting.push_back(w);
+            if let Some(e) = sm.push(&sensors) {
+                let w = waiting
+                    .pop_front()
+                    .context("smoother returned an estimate for no waiting row (a bug)")?;
+                emit(w.0, &w.1, w.2.as_deref(), &e, &mut acc, &mut line_buf, out)?;
+                spare.push(w);
+            }
             return Ok(());
         }
         let speed = speed_pos.map_or(f64::NAN, |i| passv[i]);
@@ -575,12 +597,27 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         handle(line, &row, &passv, truth, &mut out)?;
     }
     if let Some(sm) = smoother.as_mut() {
-        let mut smoothed = vec![Estimate::default(); stored_sensors.len()];
-        sm.smooth_into(&stored_sensors, &mut smoothed)
-            .context("smoother")?;
-        for ((t, p, tr), e) in stored.iter().zip(&smoothed) {
-            emit(*t, p, tr.as_deref(), e, &mut acc, &mut line_buf, &mut out)?;
-        }
+        let mut result = Ok(());
+        sm.finish(|e| {
+            if result.is_err() {
+                return;
+            }
+            result = match waiting.pop_front() {
+                Some(w) => emit(
+                    w.0,
+                    &w.1,
+                    w.2.as_deref(),
+                    &e,
+                    &mut acc,
+                    &mut line_buf,
+                    &mut out,
+                ),
+                None => Err(anyhow::anyhow!(
+                    "smoother tail longer than the waiting rows (a bug)"
+                )),
+            };
+        });
+        result?;
     }
     out.commit()?;
 

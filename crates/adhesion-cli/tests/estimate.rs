@@ -251,6 +251,13 @@ fn offline_smoother_mode_improves_the_leading_wheelsets() {
     let (causal, n1) = r2(&[]);
     let (smoothed, n2) = r2(&["--lag", "0.3"]);
     assert_eq!(n1, n2);
+    // The 50 ms smoother (streaming, rows written 10 samples late): every row, between.
+    let (short, n3) = r2(&["--lag", "0.05"]);
+    assert_eq!(n1, n3);
+    assert!(
+        short > causal && short < smoothed,
+        "{causal} {short} {smoothed}"
+    );
     assert!(
         smoothed > causal + 0.1,
         "smoothed {smoothed} vs causal {causal}"

@@ -729,17 +729,37 @@ impl FixedLagSmoother {
                 written += 1;
             }
         }
-        // Tail: the samples still in the buffer, oldest first.
+        self.finish(|e| {
+            out[written] = e;
+            written += 1;
+        });
+        Ok(())
+    }
+
+    /// Samples pushed whose smoothed estimate has not been returned yet (at most `lag`).
+    #[must_use]
+    pub fn pending(&self) -> usize {
+        if self.filled <= self.lag {
+            self.filled
+        } else {
+            self.lag
+        }
+    }
+
+    /// Ends a stream: hands `sink` the estimates of the [`FixedLagSmoother::pending`]
+    /// samples, oldest first, each smoothed with the future that exists (the newest is
+    /// the filter's own estimate). The buffer is then empty — the next push starts a new
+    /// `lag`-sample delay — and the filter state is kept. No allocation.
+    pub fn finish(&mut self, mut sink: impl FnMut(Estimate)) {
         let len = self.lag + 1;
-        let pending = rows.len() - written;
+        let pending = self.pending();
         let newest = (self.head + len - 1) % len;
         for p in 0..pending {
             let back = pending - 1 - p; // samples after this one
             let slot = (newest + len - back) % len;
-            out[written] = self.smoothed_from(slot, back);
-            written += 1;
+            sink(self.smoothed_from(slot, back));
         }
-        Ok(())
+        self.filled = 0;
     }
 
     /// Batch API, allocating the output.

@@ -4,11 +4,11 @@
 //!
 //! The issue's targets (every channel): ≥ 0.70 dry and wet, ≥ 0.50 low, ≥ 0.35 very low.
 //!
-//! * "filter" / "smoother": the bundled tuning (coupled prior fitted at 30 m/s; the
-//!   bundled schedule's 30 m/s point is the same prior, checked below), causal
-//!   Kalman–Bucy filter and the fixed-lag smoother (0.3 s). The smoother reaches every
-//!   target (`issue_targets_smoother`); the causal filter every one but the leading
-//!   wheelsets' lateral force in wet (`KNOWN_SHORTFALLS`).
+//! * "filter" / "smoother" / "smoother 50 ms": the bundled tuning (coupled prior fitted
+//!   at 30 m/s; the bundled schedule's 30 m/s point is the same prior, checked below),
+//!   causal Kalman–Bucy filter and the fixed-lag smoother at 0.3 s and at 50 ms. Both
+//!   smoothers reach every target (`issue_targets_smoother`); the causal filter every
+//!   one but the leading wheelsets' lateral force in wet (`KNOWN_SHORTFALLS`).
 //! * "per-channel filter" / "per-channel smoother": the earlier independent Gauss–Markov
 //!   prior (`EstimatorTuning::default()`), kept as a comparison and held to its measured
 //!   values where it misses.
@@ -109,6 +109,9 @@ fn all_r2() -> Vec<R2Row> {
             let smooth = FixedLagSmoother::new(gains.clone(), 60)
                 .unwrap()
                 .smooth(&rows);
+            let short = FixedLagSmoother::new(gains.clone(), 10)
+                .unwrap()
+                .smooth(&rows);
             let pfilt = Estimator::new(per_channel.clone()).estimate(&rows);
             let psmooth = FixedLagSmoother::new(per_channel.clone(), 60)
                 .unwrap()
@@ -119,6 +122,7 @@ fn all_r2() -> Vec<R2Row> {
                 vec![
                     ("filter", r2(&samples, &filt)),
                     ("smoother", r2(&samples, &smooth)),
+                    ("smoother 50 ms", r2(&samples, &short)),
                     ("per-channel filter", r2(&samples, &pfilt)),
                     ("per-channel smoother", r2(&samples, &psmooth)),
                 ],
@@ -147,16 +151,16 @@ fn r2_acceptance_with_known_shortfalls() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// The issue's targets on every channel, with the bundled prior and the 0.3 s smoother.
+/// The issue's targets on every channel, with the bundled prior and the fixed-lag
+/// smoother at 0.3 s and at 50 ms (10 samples: a live estimate 50 ms late).
 #[test]
 fn issue_targets_smoother() {
     for (cond, target, rows) in all_r2() {
-        let smooth = rows.iter().find(|r| r.0 == "smoother").unwrap().1;
-        for (ch, &v) in smooth.iter().enumerate() {
-            assert!(
-                v >= target,
-                "{cond} smoother channel {ch}: {v:.3} < {target}"
-            );
+        for kind in ["smoother", "smoother 50 ms"] {
+            let smooth = rows.iter().find(|r| r.0 == kind).unwrap().1;
+            for (ch, &v) in smooth.iter().enumerate() {
+                assert!(v >= target, "{cond} {kind} channel {ch}: {v:.3} < {target}");
+            }
         }
     }
 }

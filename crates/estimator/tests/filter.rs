@@ -343,9 +343,17 @@ fn smoother_matches_naive_rts() {
     let rows = random_rows(11, 80);
     let batch = FixedLagSmoother::new(g.clone(), lag).unwrap().smooth(&rows);
     let mut s = FixedLagSmoother::new(g.clone(), lag).unwrap();
-    let stream: Vec<_> = rows.iter().filter_map(|r| s.push(r)).collect();
+    let mut stream: Vec<_> = rows.iter().filter_map(|r| s.push(r)).collect();
     assert_eq!(stream.len(), rows.len() - lag);
     assert_eq!(&batch[..stream.len()], &stream[..]);
+    // Streaming end: `finish` hands over the last `lag` samples, equal to the batch tail
+    // (the newest = the discrete filter's posterior); then the delay starts again.
+    assert_eq!(s.pending(), lag);
+    s.finish(|e| stream.push(e));
+    assert_eq!(stream, batch);
+    assert_eq!(s.pending(), 0);
+    assert!(s.push(&rows[0]).is_none());
+    assert_eq!(s.pending(), 1);
 
     // Naive: filter storing x⁺, x⁻; J = P⁺Φᵀ(P⁻)⁻¹; x[j|k] = x⁺_j + J(x[j+1|k] − x⁻_{j+1}).
     let c = &g.model().c;
