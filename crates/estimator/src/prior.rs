@@ -59,8 +59,8 @@ use crate::expm::logm;
 ///
 /// | Name | Unit (row i, column j) | Condition |
 /// |---|---|---|
-/// | `drift_1ps` | `unit_i / (unit_j · s)` (N, N·m) | finite; every eigenvalue Re < 0 |
-/// | `intensity` | `unit_i · unit_j / s` | finite, symmetric, positive semidefinite, non-zero |
+/// | `drift_1ps` | `unit_i / (unit_j · s)` (N, N·m) | finite, within ±1e6; every eigenvalue Re < 0 |
+/// | `intensity` | `unit_i · unit_j / s` | finite, within ±1e20, symmetric, positive semidefinite, non-zero |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
@@ -140,6 +140,11 @@ impl PriorFitOptions {
 /// The lag distance the bundled priors are fitted with \[m\] (module docs).
 pub const DEFAULT_LAG_DISTANCE_M: f64 = 1.5;
 
+/// Largest accepted drift entry \[1/s\] (physical drifts are ≲ 1e4 1/s).
+const MAX_DRIFT_1PS: f64 = 1e6;
+/// Largest accepted intensity entry (physical intensities are ≲ 1e12 N²/s).
+const MAX_INTENSITY: f64 = 1e20;
+
 /// Floor of `Q`'s eigenvalues relative to its largest.
 const INTENSITY_FLOOR: f64 = 1e-6;
 
@@ -211,16 +216,24 @@ impl CoupledPrior {
         };
         for row in &self.drift_1ps {
             for &v in row {
-                if !v.is_finite() {
-                    return Err(bad("force_model.coupled.drift_1ps", v, "finite entries"));
+                if !(v.is_finite() && v.abs() <= MAX_DRIFT_1PS) {
+                    return Err(bad(
+                        "force_model.coupled.drift_1ps",
+                        v,
+                        "finite entries within ±1e6 1/s",
+                    ));
                 }
             }
         }
         let mut qmax = 0.0_f64;
         for (i, row) in self.intensity.iter().enumerate() {
             for (j, &v) in row.iter().enumerate() {
-                if !v.is_finite() {
-                    return Err(bad("force_model.coupled.intensity", v, "finite entries"));
+                if !(v.is_finite() && v.abs() <= MAX_INTENSITY) {
+                    return Err(bad(
+                        "force_model.coupled.intensity",
+                        v,
+                        "finite entries within ±1e20",
+                    ));
                 }
                 qmax = qmax.max(v.abs());
                 let t = self.intensity[j][i];
@@ -240,7 +253,18 @@ impl CoupledPrior {
                 "a non-zero matrix",
             ));
         }
-        let eig = self.intensity_matrix().symmetric_eigen();
+        // Bounded iterations: the entries are bounded above, so this converges in a few
+        // sweeps; the bound only guards against a pathological input hanging the check.
+        let Some(eig) = self
+            .intensity_matrix()
+            .try_symmetric_eigen(f64::EPSILON, 10_000)
+        else {
+            return Err(bad(
+                "force_model.coupled.intensity",
+                f64::NAN,
+                "a matrix whose eigenvalues can be computed",
+            ));
+        };
         let lmax = eig.eigenvalues.max();
         let lmin = eig.eigenvalues.min();
         if lmin < -1e-9 * lmax {

@@ -433,6 +433,21 @@ fn tuning_toml_with_a_coupled_prior_and_its_checks() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("positive semidefinite"), "{e}");
+    // Absurd magnitudes are refused before any eigenvalue computation (which could
+    // overflow): the range is named.
+    let mut bad = p;
+    bad.intensity[1][2] = 1e300;
+    bad.intensity[2][1] = 1e300;
+    let e = EstimatorTuning::from_toml_str(&prior_toml(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("within ±1e20"), "{e}");
+    let mut bad = p;
+    bad.drift_1ps[0][7] = -1e200;
+    let e = EstimatorTuning::from_toml_str(&prior_toml(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("within ±1e6"), "{e}");
     let text = format!(
         "[force_model]\nyaw_shape = \"band-pass\"\n{}",
         prior_toml(&p)
