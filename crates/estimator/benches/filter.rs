@@ -76,31 +76,21 @@ fn bench(c: &mut Criterion) {
             acc
         })
     });
-    g.bench_function("smoother_push_lag10", |b| {
-        // 50 ms at 200 Hz: the live smoother that meets every R² target.
-        let mut sm = FixedLagSmoother::new(gains.clone(), 10).expect("smoother");
-        b.iter(|| {
-            let mut acc = 0.0;
-            for r in &data {
-                if let Some(e) = sm.push(black_box(r)) {
-                    acc += e.force_lat_n[0];
+    // 50 ms at 200 Hz (the live smoother that meets every R² target) and 0.3 s.
+    for lag in [10, 60] {
+        g.bench_function(format!("smoother_push_lag{lag}"), |b| {
+            let mut sm = FixedLagSmoother::new(gains.clone(), lag).expect("smoother");
+            b.iter(|| {
+                let mut acc = 0.0;
+                for r in &data {
+                    if let Some(e) = sm.push(black_box(r)) {
+                        acc += e.force_lat_n[0];
+                    }
                 }
-            }
-            acc
-        })
-    });
-    g.bench_function("smoother_push_lag60", |b| {
-        let mut sm = FixedLagSmoother::new(gains.clone(), 60).expect("smoother");
-        b.iter(|| {
-            let mut acc = 0.0;
-            for r in &data {
-                if let Some(e) = sm.push(black_box(r)) {
-                    acc += e.force_lat_n[0];
-                }
-            }
-            acc
-        })
-    });
+                acc
+            })
+        });
+    }
     g.finish();
 }
 

@@ -274,12 +274,7 @@ impl CoupledPrior {
                 "a positive semidefinite matrix (eigenvalue >= 0)",
             ));
         }
-        let re = self
-            .drift()
-            .complex_eigenvalues()
-            .iter()
-            .map(|z| z.re)
-            .fold(f64::NEG_INFINITY, f64::max);
+        let re = slowest_decay(&self.drift());
         if re.is_nan() || re >= 0.0 {
             return Err(bad(
                 "force_model.coupled.drift_1ps",
@@ -310,6 +305,21 @@ impl CoupledPrior {
         let s = self.stationary_covariance()?;
         Ok(std::array::from_fn(|c| s[(c, c)].max(0.0).sqrt()))
     }
+}
+
+/// The largest real part of the eigenvalues of `a` (NaN if any is NaN).
+fn slowest_decay(a: &DMatrix<f64>) -> f64 {
+    a.clone()
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, |m, r| {
+            if r.is_nan() || m.is_nan() {
+                f64::NAN
+            } else {
+                m.max(r)
+            }
+        })
 }
 
 /// Solves `A X + X Aᵀ + Q = 0` for `X` (small dense systems only).
@@ -472,12 +482,7 @@ pub fn fit_from_covariances(
         )));
     }
     let a = logm(&phi)? / lag_s;
-    let decay = a
-        .clone()
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.re)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let decay = slowest_decay(&a);
     if decay.is_nan() || decay >= 0.0 {
         return Err(err(format!(
             "the fitted drift does not decay (largest eigenvalue real part {decay} 1/s); \
