@@ -22,7 +22,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use estimator::{
     Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
-    ScheduledGains, SensorLayout, SpeedSchedule,
+    ScheduledGains, ScheduledSmoother, SensorLayout, SpeedSchedule,
 };
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -82,8 +82,8 @@ pub struct EstimateArgs {
     pub lag: f64,
     /// Force prior scheduled by speed (the `speed_mps` column): the bundled schedule
     /// (fixtures/estimator/speed_schedule.toml, the default whenever the input has
-    /// speed_mps and no --tuning is given) or the given TOML (docs/estimator.md). With
-    /// --lag the smoother uses the design point nearest to the first row's speed.
+    /// speed_mps and no --tuning is given) or the given TOML (docs/estimator.md); with
+    /// --lag, every design point's smoother runs and each row takes the one of its speed.
     #[arg(long, num_args = 0..=1, conflicts_with = "fixed_prior")]
     pub schedule: Option<Option<PathBuf>>,
     /// Use the one force prior of the tuning (bundled default.toml or --tuning) at every
@@ -328,6 +328,28 @@ impl Filter {
     }
 }
 
+/// The fixed-lag smoother of `estimate --lag`: one design, or a speed schedule.
+enum Smoother {
+    Plain(FixedLagSmoother),
+    Scheduled(ScheduledSmoother),
+}
+
+impl Smoother {
+    fn push(&mut self, sensors: &[f64; 14], speed_mps: f64) -> Option<Estimate> {
+        match self {
+            Self::Plain(s) => s.push(sensors),
+            Self::Scheduled(s) => s.push_at_speed(sensors, speed_mps),
+        }
+    }
+
+    fn finish(&mut self, sink: impl FnMut(Estimate)) {
+        match self {
+            Self::Plain(s) => s.finish(sink),
+            Self::Scheduled(s) => s.finish(sink),
+        }
+    }
+}
+
 /// A row read ahead: (line, wanted values, pass-through values, truth values).
 type BufferedRow = (u64, Vec<f64>, Vec<f64>, Option<Vec<f64>>);
 
@@ -454,14 +476,20 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         speed_pos.is_some(),
     );
     let lag_samples = (args.lag / dt).round() as usize;
-    let (mut est, smoother_gains) = match choice {
+    let (mut est, mut smoother) = match choice {
         None => {
             let g = Arc::new(build_gains(
                 args.vehicle.as_ref(),
                 args.tuning.as_ref(),
                 dt,
             )?);
-            (Filter::Plain(Estimator::new(g.clone())), g)
+            let sm = match lag_samples {
+                0 => None,
+                n => Some(Smoother::Plain(
+                    FixedLagSmoother::new(g.clone(), n).context("smoother")?,
+                )),
+            };
+            (Filter::Plain(Estimator::new(g)), sm)
         }
         Some(file) => {
             let g = Arc::new(build_scheduled_gains(
@@ -470,15 +498,14 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
                 file,
                 dt,
             )?);
-            let v0 = speed_pos.map_or(f64::NAN, |i| first[0].2[i]);
-            let sg = g.gains_for_speed(v0).clone();
-            (Filter::Scheduled(ScheduledEstimator::new(g)), sg)
+            let sm = match lag_samples {
+                0 => None,
+                n => Some(Smoother::Scheduled(
+                    ScheduledSmoother::new(g.clone(), n).context("smoother")?,
+                )),
+            };
+            (Filter::Scheduled(ScheduledEstimator::new(g)), sm)
         }
-    };
-    let mut smoother = if lag_samples > 0 {
-        Some(FixedLagSmoother::new(smoother_gains, lag_samples).context("smoother")?)
-    } else {
-        None
     };
     // Smoother mode: the rows waiting for their estimate (time, pass-through, truth),
     // oldest first, at most `lag + 1`; their buffers are recycled.
@@ -567,7 +594,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
                 (None, slot) => *slot = None,
             }
             waiting.push_back(w);
-            if let Some(e) = sm.push(&sensors) {
+            if let Some(e) = sm.push(&sensors, speed_pos.map_or(f64::NAN, |i| passv[i])) {
                 let w = waiting
                     .pop_front()
                     .context("smoother returned an estimate for no waiting row (a bug)")?;

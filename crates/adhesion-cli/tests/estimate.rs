@@ -300,6 +300,31 @@ fn speed_scheduled_gains_run_and_need_the_speed_column() {
     let no_speed = text.replace("speed_mps", "velocity");
     let p = dir.path().join("ns.csv");
     std::fs::write(&p, no_speed).unwrap();
+    // The scheduled smoother follows the speed: on a 20 → 45 m/s ramp it scores above the
+    // causal scheduled filter.
+    let ramp = simulate(dir.path(), "ramp.csv", &["--speed-profile", "0:20,8:45"]);
+    let r2_min = |extra: &[&str]| -> f64 {
+        let p = dir.path().join("r2ramp.csv");
+        let mut a = vec!["--r2-output", p.to_str().unwrap()];
+        a.extend_from_slice(extra);
+        let out = estimate(&ramp, &a);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::fs::read_to_string(&p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse::<f64>().unwrap())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (causal, smooth) = (r2_min(&[]), r2_min(&["--lag", "0.05"]));
+    assert!(
+        smooth > causal,
+        "ramp: smoother {smooth} vs filter {causal}"
+    );
     let bad = estimate(&p, &["--schedule"]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("speed_mps"));

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use estimator::{
     Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
-    ScheduledGains, SensorLayout, SpeedSchedule,
+    ScheduledGains, ScheduledSmoother, SensorLayout, SpeedSchedule,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -72,6 +72,22 @@ fn bench(c: &mut Criterion) {
             let mut acc = 0.0;
             for (r, &v) in data.iter().zip(&speeds) {
                 acc += est.update_at_speed(black_box(r), v).force_lat_n[0];
+            }
+            acc
+        })
+    });
+    g.bench_function("scheduled_smoother_lag10_sweep", |b| {
+        // Every design point's smoother runs; speed 20 → 50 m/s as above.
+        let speeds: Vec<f64> = (0..data.len())
+            .map(|i| 20.0 + 30.0 * i as f64 / data.len() as f64)
+            .collect();
+        let mut sm = ScheduledSmoother::new(sched.clone(), 10).expect("smoother");
+        b.iter(|| {
+            let mut acc = 0.0;
+            for (r, &v) in data.iter().zip(&speeds) {
+                if let Some(e) = sm.push_at_speed(black_box(r), v) {
+                    acc += e.force_lat_n[0];
+                }
             }
             acc
         })

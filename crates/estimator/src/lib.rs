@@ -169,5 +169,7 @@ pub use riccati::{
     CareOptions, CareProblem, CareSolution, CareStatistics, FilterCareProblem, FilterCareSolution,
     SignScaling, StateScaling, solve_care, solve_filter_care,
 };
-pub use schedule::{SchedulePoint, ScheduledEstimator, ScheduledGains, SpeedSchedule};
+pub use schedule::{
+    SchedulePoint, ScheduledEstimator, ScheduledGains, ScheduledSmoother, SpeedSchedule,
+};
 pub use tuning::EstimatorTuning;

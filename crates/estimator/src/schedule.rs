@@ -35,7 +35,7 @@ use vehicle_dynamics::Vehicle;
 
 use crate::design::{N_SENSORS, SensorLayout};
 use crate::error::EstimatorError;
-use crate::filter::{Estimate, Estimator, EstimatorGains};
+use crate::filter::{Estimate, Estimator, EstimatorGains, FixedLagSmoother};
 use crate::prior::CoupledPrior;
 use crate::tuning::EstimatorTuning;
 
@@ -392,5 +392,146 @@ impl ScheduledEstimator {
     #[must_use]
     pub fn filter(&self) -> &Estimator {
         &self.filter
+    }
+}
+
+/// Fixed-lag smoother on a speed schedule: one [`FixedLagSmoother`] per design point, every
+/// one fed every sample (each the exact smoother of its own prior); the estimate of a
+/// sample is that of the design point nearest to the speed given with that sample. So a
+/// speed change needs no hand-over (each smoother's history is its own), at the cost of
+/// running every design point (≈ points × one smoother per sample). No allocation per
+/// sample.
+#[derive(Debug, Clone)]
+pub struct ScheduledSmoother {
+    gains: Arc<ScheduledGains>,
+    smoothers: Vec<FixedLagSmoother>,
+    /// Design point of each sample still waiting, oldest first (ring of `lag + 1`).
+    active: Vec<usize>,
+    head: usize,
+    waiting: usize,
+    current: usize,
+    /// `finish` scratch: one tail per design point.
+    tails: Vec<Vec<Estimate>>,
+}
+
+impl ScheduledSmoother {
+    /// A smoother with a lag of `lag_samples`, at rest, on the first design point until a
+    /// speed is given.
+    ///
+    /// # Errors
+    ///
+    /// As [`FixedLagSmoother::new`].
+    pub fn new(gains: Arc<ScheduledGains>, lag_samples: usize) -> Result<Self, EstimatorError> {
+        let smoothers = gains
+            .gains
+            .iter()
+            .map(|g| FixedLagSmoother::new(g.clone(), lag_samples))
+            .collect::<Result<Vec<_>, _>>()?;
+        let points = smoothers.len();
+        Ok(Self {
+            gains,
+            smoothers,
+            active: vec![0; lag_samples + 1],
+            head: 0,
+            waiting: 0,
+            current: 0,
+            tails: vec![Vec::with_capacity(lag_samples); points],
+        })
+    }
+
+    /// The lag \[samples\].
+    #[must_use]
+    pub fn lag(&self) -> usize {
+        self.active.len() - 1
+    }
+
+    /// Processes one sample at speed `speed_mps` (a non-finite or negative speed keeps the
+    /// current design point); returns the smoothed estimate of the sample `lag` samples
+    /// earlier, from the design point chosen at that sample, once that many have been
+    /// seen.
+    pub fn push_at_speed(
+        &mut self,
+        sensors: &[f64; N_SENSORS],
+        speed_mps: f64,
+    ) -> Option<Estimate> {
+        if let Some(k) = self.gains.index_for_speed(speed_mps) {
+            self.current = k;
+        }
+        let len = self.active.len();
+        self.active[(self.head + self.waiting) % len] = self.current;
+        self.waiting += 1;
+        let mut chosen = None;
+        let oldest = self.active[self.head];
+        for (k, s) in self.smoothers.iter_mut().enumerate() {
+            let e = s.push(sensors);
+            if k == oldest {
+                chosen = e;
+            }
+        }
+        if chosen.is_some() {
+            self.head = (self.head + 1) % len;
+            self.waiting -= 1;
+        }
+        chosen
+    }
+
+    /// Samples pushed whose estimate has not been returned yet (at most `lag`).
+    #[must_use]
+    pub fn pending(&self) -> usize {
+        self.waiting
+    }
+
+    /// Ends a stream: hands `sink` the [`ScheduledSmoother::pending`] estimates, oldest
+    /// first (as [`FixedLagSmoother::finish`]); the filter states are kept.
+    pub fn finish(&mut self, mut sink: impl FnMut(Estimate)) {
+        for (s, tail) in self.smoothers.iter_mut().zip(self.tails.iter_mut()) {
+            tail.clear();
+            s.finish(|e| tail.push(e));
+        }
+        let len = self.active.len();
+        for i in 0..self.waiting {
+            let k = self.active[(self.head + i) % len];
+            if let Some(e) = self.tails[k].get(i) {
+                sink(*e);
+            }
+        }
+        self.head = 0;
+        self.waiting = 0;
+    }
+
+    /// Batch API: smoothed estimates aligned with `rows`, each at the speed of the same
+    /// index. Continues from the current state.
+    ///
+    /// # Errors
+    ///
+    /// [`EstimatorError::BatchLength`] if the lengths differ.
+    pub fn smooth_at_speed_into(
+        &mut self,
+        rows: &[[f64; N_SENSORS]],
+        speeds_mps: &[f64],
+        out: &mut [Estimate],
+    ) -> Result<(), EstimatorError> {
+        if rows.len() != out.len() || speeds_mps.len() != rows.len() {
+            return Err(EstimatorError::BatchLength {
+                input_rows: rows.len(),
+                output_rows: if rows.len() == out.len() {
+                    speeds_mps.len()
+                } else {
+                    out.len()
+                },
+            });
+        }
+        let mut written = 0;
+        for (row, &v) in rows.iter().zip(speeds_mps) {
+            if let Some(e) = self.push_at_speed(row, v) {
+                out[written] = e;
+                written += 1;
+            }
+        }
+        self.finish(|e| {
+            out[written] = e;
+            written += 1;
+        });
+        Ok(())
     }
 }

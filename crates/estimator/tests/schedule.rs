@@ -182,3 +182,61 @@ fn send_sync() {
     check::<ScheduledEstimator>();
     check::<SpeedSchedule>();
 }
+
+/// The scheduled smoother against plain `FixedLagSmoother`s (naive control): at a constant
+/// speed it is the smoother of that design point; across a speed change each sample's
+/// estimate is the smoother of the point chosen at that sample, bit for bit; streaming
+/// (`push_at_speed` + `finish`) equals the batch.
+#[test]
+fn scheduled_smoother_matches_plain_smoothers() {
+    let g = sched_gains();
+    let lag = 12;
+    let rows = random_rows(21, 300);
+    let plain = |v: f64| {
+        estimator::FixedLagSmoother::new(g.gains_for_speed(v).clone(), lag)
+            .unwrap()
+            .smooth(&rows)
+    };
+    let mut out = vec![Estimate::default(); rows.len()];
+    let mut s = estimator::ScheduledSmoother::new(g.clone(), lag).unwrap();
+    s.smooth_at_speed_into(&rows, &[30.0; 300], &mut out)
+        .unwrap();
+    assert_eq!(out, plain(30.0));
+    // 20 m/s for 150 samples, then 50 m/s (and a NaN speed keeping 50 m/s).
+    let mut speeds: Vec<f64> = (0..300)
+        .map(|i| if i < 150 { 20.0 } else { 50.0 })
+        .collect();
+    speeds[200] = f64::NAN;
+    let (p20, p50) = (plain(20.0), plain(50.0));
+    let mut s = estimator::ScheduledSmoother::new(g.clone(), lag).unwrap();
+    let mut stream = Vec::new();
+    for (r, &v) in rows.iter().zip(&speeds) {
+        if let Some(e) = s.push_at_speed(r, v) {
+            stream.push(e);
+        }
+    }
+    assert_eq!(stream.len(), rows.len() - lag);
+    assert_eq!(s.pending(), lag);
+    s.finish(|e| stream.push(e));
+    assert_eq!(s.pending(), 0);
+    for (i, e) in stream.iter().enumerate() {
+        let want = if i < 150 { &p20[i] } else { &p50[i] };
+        assert_eq!(e, want, "sample {i}");
+    }
+    assert_ne!(p20[100], p50[100], "the two design points differ");
+    let mut batch = vec![Estimate::default(); rows.len()];
+    estimator::ScheduledSmoother::new(g.clone(), lag)
+        .unwrap()
+        .smooth_at_speed_into(&rows, &speeds, &mut batch)
+        .unwrap();
+    assert_eq!(batch, stream);
+    // Lengths must match; lag 0 refused.
+    let mut short = vec![Estimate::default(); 3];
+    assert!(
+        estimator::ScheduledSmoother::new(g.clone(), lag)
+            .unwrap()
+            .smooth_at_speed_into(&rows, &speeds, &mut short)
+            .is_err()
+    );
+    assert!(estimator::ScheduledSmoother::new(g, 0).is_err());
+}
