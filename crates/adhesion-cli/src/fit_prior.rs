@@ -292,14 +292,17 @@ pub fn run(a: &FitPriorArgs) -> Result<()> {
             .map(|p| read_csv(p, a.settle))
             .collect::<Result<Vec<_>>>()?
     };
-    let dt = runs[0].dt_s;
+    let Some(first) = runs.first() else {
+        bail!("no training runs (give --input files, or at least one speed, condition and seed)");
+    };
+    let dt = first.dt_s;
     if let Some(r) = runs.iter().find(|r| (r.dt_s - dt).abs() > 1e-9 * dt) {
         bail!(
             "{}: sample interval {} s differs from {} s of {}; give runs at one sample rate",
             r.label,
             r.dt_s,
             dt,
-            runs[0].label
+            first.label
         );
     }
     // Group by speed (to 0.5 m/s).
