@@ -14,8 +14,9 @@ pub mod table;
 
 use contact_model::AdhesionSet;
 use estimator::{
-    EstimatorGains, EstimatorTuning, FixedLagSmoother, N_SENSORS, ScheduledEstimator,
-    ScheduledGains, SensorLayout, SpeedSchedule,
+    CoupledPrior, EstimatorGains, EstimatorTuning, FixedLagSmoother, N_CHANNELS, N_SENSORS,
+    PriorFitOptions, RunWeighting, ScheduledEstimator, ScheduledGains, SensorLayout,
+    SpeedSchedule, fit_coupled_prior,
 };
 use vehicle_dynamics::{Scenario, ScenarioFile, TrackProfile, Vehicle, VehicleParams};
 
@@ -112,8 +113,29 @@ pub fn toml_loaders(data: &[u8]) {
             .expect("a scenario's own TOML must load");
         assert_eq!(again, f);
     }
-    let _ = EstimatorTuning::from_toml_str(text);
-    let _ = SpeedSchedule::from_toml_str(text);
+    // A coupled prior is only checked on load; building the filter on it (Lyapunov
+    // solve, CARE, DARE) is where an accepted but absurd prior would show.
+    if let Ok(t) = EstimatorTuning::from_toml_str(text)
+        && t.force_model.coupled.is_some()
+        && let Ok(g) = EstimatorGains::new(&Vehicle::mk3(), &t, &SensorLayout::all())
+    {
+        check_gains(&Arc::new(g), "tuning");
+    }
+    // Cap: a schedule builds one filter per point (each ~0.1 s under ASan).
+    if let Ok(s) = SpeedSchedule::from_toml_str(text)
+        && s.point.len() <= 2
+        && s.point.iter().any(|p| p.coupled.is_some())
+        && let Ok(g) = ScheduledGains::new(
+            &Vehicle::mk3(),
+            &EstimatorTuning::default(),
+            &SensorLayout::all(),
+            &s,
+        )
+    {
+        for g in g.gains() {
+            check_gains(g, "schedule point");
+        }
+    }
     let mut set = AdhesionSet::presets();
     let before = set.names().len();
     if set.merge_toml(text).is_err() {
@@ -123,6 +145,21 @@ pub fn toml_loaders(data: &[u8]) {
             "a refused file must not half-merge"
         );
     }
+}
+
+/// Accepted gains must give a finite filter: the gain matrices, and one update on a zero
+/// row (estimate and state).
+fn check_gains(g: &Arc<EstimatorGains>, what: &str) {
+    assert!(
+        g.phi().iter().all(|v| v.is_finite()) && g.dare().gain.iter().all(|v| v.is_finite()),
+        "{what}: accepted gains are not finite"
+    );
+    let mut e = estimator::Estimator::new(g.clone());
+    let out = e.update(&[0.0; N_SENSORS]);
+    assert!(
+        out.channels().iter().all(|v| v.is_finite()) && e.state().iter().all(|v| v.is_finite()),
+        "{what}: one update on a zero row is not finite: {out:?}"
+    );
 }
 
 struct Filters {
@@ -174,13 +211,16 @@ fn value(bytes: &mut std::slice::Iter<'_, u8>) -> Option<f64> {
 
 /// The streaming estimators fed arbitrary rows (14 sensors, then a speed for the
 /// scheduled one): no panic, and the state and every estimate stay finite (the NaN
-/// policy of `estimator::filter`). The stream ends with 1 s of zero rows: the filter must
-/// still be finite after that.
+/// policy of `estimator::filter`). After the fuzzed rows the smoother's stream is ended
+/// with `finish`: it hands over exactly `pending()` finite tail estimates (`min(rows,
+/// lag)`) and is then empty. The stream goes on with 1 s of zero rows (the smoother
+/// restarts its delay) and is finished again: the filter must still be finite.
 pub fn estimator_stream(data: &[u8]) {
+    const LAG: usize = 20;
     let f = filters();
     let mut plain = estimator::Estimator::new(f.plain.clone());
     let mut sched = ScheduledEstimator::new(f.scheduled.clone());
-    let mut smoother = FixedLagSmoother::new(f.plain.clone(), 20).expect("lag 20 is valid");
+    let mut smoother = FixedLagSmoother::new(f.plain.clone(), LAG).expect("lag 20 is valid");
     let mut bytes = data.iter();
     let mut rows = 0;
     let check = |e: &estimator::Estimate, what: &str| {
@@ -189,15 +229,36 @@ pub fn estimator_stream(data: &[u8]) {
             "{what}: non-finite estimate {e:?}"
         );
     };
-    let mut run = |s: &[f64; N_SENSORS], speed: f64| {
+    // `since` counts the pushes since the smoother (re)started: the first LAG return
+    // nothing.
+    let mut run = |smoother: &mut FixedLagSmoother,
+                   since: &mut usize,
+                   s: &[f64; N_SENSORS],
+                   speed: f64| {
         check(&plain.update(s), "filter");
         assert!(plain.state().iter().all(|v| v.is_finite()), "filter state");
         check(&sched.update_at_speed(s, speed), "scheduled");
         assert!(sched.filter().state().iter().all(|v| v.is_finite()));
-        if let Some(e) = smoother.push(s) {
+        *since += 1;
+        let out = smoother.push(s);
+        assert_eq!(out.is_some(), *since > LAG, "push {since} after a start, lag {LAG}");
+        if let Some(e) = out {
             check(&e, "smoother");
         }
     };
+    let finish = |smoother: &mut FixedLagSmoother, since: &mut usize| {
+        let pending = smoother.pending();
+        assert_eq!(pending, (*since).min(LAG), "pending after {since} pushes");
+        let mut tail = 0;
+        smoother.finish(|e| {
+            check(&e, "smoother tail");
+            tail += 1;
+        });
+        assert_eq!(tail, pending, "finish must hand over pending() estimates");
+        assert_eq!(smoother.pending(), 0, "finish must empty the buffer");
+        *since = 0;
+    };
+    let mut since = 0;
     'rows: while rows < 2000 {
         let mut s = [0.0; N_SENSORS];
         for v in &mut s {
@@ -207,12 +268,14 @@ pub fn estimator_stream(data: &[u8]) {
             }
         }
         let speed = value(&mut bytes).unwrap_or(30.0) * 100.0;
-        run(&s, speed);
+        run(&mut smoother, &mut since, &s, speed);
         rows += 1;
     }
+    finish(&mut smoother, &mut since);
     for _ in 0..200 {
-        run(&[0.0; N_SENSORS], 30.0);
+        run(&mut smoother, &mut since, &[0.0; N_SENSORS], 30.0);
     }
+    finish(&mut smoother, &mut since);
 }
 
 /// The bundled calibration's classifier with the IMM + bank, as `classify` runs it after
@@ -273,5 +336,113 @@ pub fn classifier_stream(data: &[u8]) {
     }
     for _ in 0..600 {
         run(&[0.0; N_SENSORS], 30.0);
+    }
+}
+
+/// SplitMix64: a tiny deterministic generator for the synthetic runs of [`prior_fit`].
+fn splitmix(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    (z >> 11) as f64 * 2f64.powi(-53) * 2.0 - 1.0
+}
+
+/// `fit_coupled_prior` on 1–3 short runs of 8-channel force data (lengths 0–600
+/// samples at 200 Hz), a lag of 1–20 samples and either run weighting. A run is either
+/// raw (every value from the bytes, same encoding as [`estimator_stream`]; the run ends
+/// with the bytes) or synthetic (an 8-channel AR(1) with coefficient, neighbour coupling,
+/// scale and seed from the bytes, then up to four samples overwritten by byte-chosen
+/// values, specials included). Never a panic or a hang; an accepted fit passes
+/// `CoupledPrior::check`, reports the lag and sample count it was given, a finite negative
+/// slowest decay, a finite covariance and a finite stationary rms.
+pub fn prior_fit(data: &[u8]) {
+    const TS: f64 = 0.005;
+    let mut bytes = data.iter();
+    let (Some(&head), Some(&lag_byte)) = (bytes.next(), bytes.next()) else {
+        return;
+    };
+    let n_runs = 1 + usize::from(head % 3);
+    let lag = 1 + usize::from(lag_byte % 20);
+    let weighting = if head & 0x80 == 0 {
+        RunWeighting::InverseRms
+    } else {
+        RunWeighting::Equal
+    };
+    let mut runs: Vec<Vec<[f64; N_CHANNELS]>> = Vec::new();
+    for _ in 0..n_runs {
+        let (Some(&l0), Some(&l1), Some(&kind)) = (bytes.next(), bytes.next(), bytes.next())
+        else {
+            break;
+        };
+        let len = usize::from(u16::from_le_bytes([l0, l1])) % 601;
+        let mut run = Vec::with_capacity(len);
+        if kind & 1 == 0 {
+            'samples: for _ in 0..len {
+                let mut row = [0.0; N_CHANNELS];
+                for v in &mut row {
+                    match value(&mut bytes) {
+                        Some(x) => *v = x,
+                        None => break 'samples,
+                    }
+                }
+                run.push(row);
+            }
+        } else {
+            // ρ in [−1, 1), coupling in [−1, 1): stable or not, as the bytes say.
+            let rho = f64::from(kind >> 1) / 64.0 - 1.0;
+            let coupling = f64::from(*bytes.next().unwrap_or(&0) as i8) / 128.0;
+            let scale = value(&mut bytes).unwrap_or(1.0);
+            let mut seed = u64::from(*bytes.next().unwrap_or(&0));
+            let mut x = [0.0; N_CHANNELS];
+            for _ in 0..len {
+                let prev = x;
+                for c in 0..N_CHANNELS {
+                    x[c] = rho * prev[c] + coupling * prev[(c + 1) % N_CHANNELS]
+                        + splitmix(&mut seed);
+                }
+                run.push(x.map(|v| v * scale));
+            }
+            for _ in 0..4 {
+                let (Some(&i0), Some(&i1)) = (bytes.next(), bytes.next()) else {
+                    break;
+                };
+                let Some(v) = value(&mut bytes) else { break };
+                if len > 0 {
+                    let at = usize::from(u16::from_le_bytes([i0, i1]));
+                    run[at % len][usize::from(i1) % N_CHANNELS] = v;
+                }
+            }
+        }
+        runs.push(run);
+    }
+    if runs.is_empty() {
+        return;
+    }
+    let refs: Vec<&[[f64; N_CHANNELS]]> = runs.iter().map(Vec::as_slice).collect();
+    let options = PriorFitOptions::new(lag as f64 * TS).with_weighting(weighting);
+    let Ok(fit) = fit_coupled_prior(&refs, TS, &options) else {
+        return;
+    };
+    let prior: CoupledPrior = fit.prior;
+    if let Err(e) = prior.check() {
+        panic!("an accepted fit fails its own check: {e}");
+    }
+    assert_eq!(fit.lag_samples, lag, "lag in samples");
+    assert_eq!(fit.samples, runs.iter().map(Vec::len).sum::<usize>());
+    assert!(
+        fit.slowest_decay_1ps.is_finite() && fit.slowest_decay_1ps < 0.0,
+        "slowest decay {}",
+        fit.slowest_decay_1ps
+    );
+    assert!(fit.clipped_eigenvalues <= N_CHANNELS);
+    assert!(fit.covariance.iter().flatten().all(|v| v.is_finite()));
+    match prior.stationary_rms() {
+        Ok(rms) => assert!(
+            rms.iter().all(|v| v.is_finite()),
+            "an accepted fit has a non-finite stationary rms {rms:?}"
+        ),
+        Err(e) => panic!("an accepted fit has no stationary covariance: {e}"),
     }
 }

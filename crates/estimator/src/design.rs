@@ -511,6 +511,9 @@ impl DesignModel {
     }
 
     /// PBH test on every eigenvalue of `A` (scaled units), sorted by ascending ratio.
+    /// Empty when the eigenvalues cannot be computed (a non-finite scaled model, or the
+    /// bounded QR iteration did not converge); a mode whose SVD does not converge reports
+    /// ratio 0 (treated as unobservable).
     #[must_use]
     pub fn observability(&self) -> Vec<ModeObservability> {
         let n = self.n_states();
@@ -521,7 +524,14 @@ impl DesignModel {
             self.c[(i, j)] * d[j] / self.r_discrete[(i, i)].sqrt()
         });
         let norm = (a_s.norm_squared() + c_s.norm_squared()).sqrt();
-        let eig = a_s.complex_eigenvalues();
+        // Bounded QR (nalgebra's own is unbounded); an unconverged or non-finite model
+        // yields no modes, and `check_observability` refuses it.
+        let Ok(eig) = crate::validate::complex_eigenvalues(&a_s, "A (design, scaled)") else {
+            return Vec::new();
+        };
+        if !c_s.iter().all(|v| v.is_finite()) {
+            return Vec::new();
+        }
         let mut out: Vec<ModeObservability> = eig
             .iter()
             .map(|&lambda| {
@@ -537,7 +547,20 @@ impl DesignModel {
                         pbh[(n + i, j)] = Complex64::new(c_s[(i, j)], 0.0);
                     }
                 }
-                let svd = pbh.svd(false, true);
+                // Bounded like the QR above; a non-converged SVD reports ratio 0.
+                let Some(svd) = nalgebra::SVD::try_new(
+                    pbh,
+                    false,
+                    true,
+                    f64::EPSILON,
+                    crate::validate::eigen_sweeps(n),
+                ) else {
+                    return ModeObservability {
+                        eigenvalue: lambda,
+                        pbh_ratio: 0.0,
+                        dominant_state: 0,
+                    };
+                };
                 let (kmin, smin) = svd.singular_values.iter().copied().enumerate().fold(
                     (0, f64::INFINITY),
                     |acc, (k, s)| {
@@ -569,9 +592,18 @@ impl DesignModel {
     ///
     /// # Errors
     ///
-    /// [`EstimatorError::Undetectable`] or [`EstimatorError::ForceUnobservable`].
+    /// [`EstimatorError::Undetectable`] or [`EstimatorError::ForceUnobservable`];
+    /// [`EstimatorError::EigenNotConverged`] when the eigenvalues of `A` cannot be
+    /// computed.
     pub fn check_observability(&self) -> Result<(), EstimatorError> {
-        for mode in self.observability() {
+        let modes = self.observability();
+        if modes.len() != self.n_states() {
+            return Err(EstimatorError::EigenNotConverged {
+                matrix: "A (design, scaled)",
+                sweeps: crate::validate::eigen_sweeps(self.n_states()),
+            });
+        }
+        for mode in modes {
             if mode.pbh_ratio >= PBH_THRESHOLD {
                 break;
             }

@@ -189,6 +189,20 @@ pub enum EstimatorError {
         reason: &'static str,
     },
 
+    /// An eigenvalue iteration (Francis QR, symmetric QR or SVD) did not converge within
+    /// its bounded number of sweeps, or met a non-finite entry. nalgebra's own entry
+    /// points iterate without a bound and hang on some finite matrices (a cyclic
+    /// permutation, nalgebra issue #611), so the crate never calls them on input data.
+    #[error(
+        "the eigenvalue iteration on {matrix} did not converge within {sweeps} sweeps (or the matrix has a non-finite entry)"
+    )]
+    EigenNotConverged {
+        /// Matrix symbol.
+        matrix: &'static str,
+        /// Sweep bound used.
+        sweeps: usize,
+    },
+
     /// A force prior could not be fitted to the training data.
     #[error("force-prior fit: {what}")]
     PriorFit {

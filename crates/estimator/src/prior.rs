@@ -53,6 +53,7 @@ use serde::{Deserialize, Serialize};
 use crate::design::N_CHANNELS;
 use crate::error::EstimatorError;
 use crate::expm::logm;
+use crate::validate;
 
 /// A coupled first-order Gauss–Markov prior of the 8 force channels
 /// `[F₁ … F₄, M₁ … M₄]` (module docs).
@@ -61,6 +62,7 @@ use crate::expm::logm;
 /// |---|---|---|
 /// | `drift_1ps` | `unit_i / (unit_j · s)` (N, N·m) | finite, within ±1e6; every eigenvalue Re < 0 |
 /// | `intensity` | `unit_i · unit_j / s` | finite, within ±1e20, symmetric, positive semidefinite, non-zero |
+/// | stationary rms `√Σ_cc` | N (F), N·m (M) | within [1e-3, 1e6] N, [1e-3, 1e7] N·m (the per-channel prior's ranges) |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
@@ -144,6 +146,13 @@ pub const DEFAULT_LAG_DISTANCE_M: f64 = 1.5;
 const MAX_DRIFT_1PS: f64 = 1e6;
 /// Largest accepted intensity entry (physical intensities are ≲ 1e12 N²/s).
 const MAX_INTENSITY: f64 = 1e20;
+
+/// Smallest accepted stationary rms of a channel (N or N·m).
+const MIN_STATIONARY_RMS: f64 = 1e-3;
+/// Largest accepted stationary rms of a force channel \[N\] (as `force_rms_n`).
+const MAX_FORCE_RMS_N: f64 = 1e6;
+/// Largest accepted stationary rms of a torque channel \[N·m\] (as `torque_rms_nm`).
+const MAX_TORQUE_RMS_NM: f64 = 1e7;
 
 /// Floor of `Q`'s eigenvalues relative to its largest.
 const INTENSITY_FLOOR: f64 = 1e-6;
@@ -253,11 +262,9 @@ impl CoupledPrior {
                 "a non-zero matrix",
             ));
         }
-        // Bounded iterations: the entries are bounded above, so this converges in a few
-        // sweeps; the bound only guards against a pathological input hanging the check.
-        let Some(eig) = self
-            .intensity_matrix()
-            .try_symmetric_eigen(f64::EPSILON, 10_000)
+        // Bounded iterations (nalgebra's unbounded QR never returns on some finite
+        // matrices, e.g. a cyclic permutation drift).
+        let Ok(eig) = validate::symmetric_eigen(&self.intensity_matrix(), "Q (coupled prior)")
         else {
             return Err(bad(
                 "force_model.coupled.intensity",
@@ -274,9 +281,15 @@ impl CoupledPrior {
                 "a positive semidefinite matrix (eigenvalue >= 0)",
             ));
         }
-        let re = self
-            .drift()
-            .complex_eigenvalues()
+        let Ok(drift_eig) = validate::complex_eigenvalues(&self.drift(), "A_f (coupled prior)")
+        else {
+            return Err(bad(
+                "force_model.coupled.drift_1ps",
+                f64::NAN,
+                "a matrix whose eigenvalues can be computed (the QR iteration did not converge)",
+            ));
+        };
+        let re = drift_eig
             .iter()
             .map(|z| z.re)
             .fold(f64::NEG_INFINITY, f64::max);
@@ -286,6 +299,32 @@ impl CoupledPrior {
                 re,
                 "a stable matrix (every eigenvalue with real part < 0)",
             ));
+        }
+        // The stationary rms sets the filter's state scale: it must be finite and within
+        // the per-channel prior's ranges (a barely stable drift, e.g. a rate of 1e-300
+        // 1/s, or a channel the intensity never reaches, gives an infinite or zero rms and
+        // non-finite design matrices).
+        let rms = self.stationary_rms().map_err(|_| {
+            bad(
+                "force_model.coupled.drift_1ps",
+                re,
+                "a drift whose stationary Lyapunov equation is solvable",
+            )
+        })?;
+        for (c, &v) in rms.iter().enumerate() {
+            // Channels 0..4 are forces, 4..8 torques.
+            let hi = if c < N_CHANNELS / 2 {
+                MAX_FORCE_RMS_N
+            } else {
+                MAX_TORQUE_RMS_NM
+            };
+            if !(v.is_finite() && (MIN_STATIONARY_RMS..=hi).contains(&v)) {
+                return Err(bad(
+                    "force_model.coupled",
+                    v,
+                    "a stationary rms per channel within [1e-3, 1e6] N (forces) and [1e-3, 1e7] N·m (torques)",
+                ));
+            }
         }
         Ok(())
     }
@@ -460,9 +499,8 @@ pub fn fit_from_covariances(
     let phi = chol.solve(&c_lag.transpose()).transpose();
     // A negative real eigenvalue of Φ_h (a sign flip over the lag: an oscillation near
     // 1/(2·lag) or faster) has no real logarithm: refuse with the remedy.
-    if let Some(z) = phi
-        .clone()
-        .complex_eigenvalues()
+    let phi_eig = validate::complex_eigenvalues(&phi, "Φ_h (prior fit)")?;
+    if let Some(z) = phi_eig
         .iter()
         .find(|z| z.re <= 0.0 && z.im.abs() <= 1e-12 * z.norm().max(f64::MIN_POSITIVE))
     {
@@ -472,9 +510,7 @@ pub fn fit_from_covariances(
         )));
     }
     let a = logm(&phi)? / lag_s;
-    let decay = a
-        .clone()
-        .complex_eigenvalues()
+    let decay = validate::complex_eigenvalues(&a, "A_f (prior fit)")?
         .iter()
         .map(|z| z.re)
         .fold(f64::NEG_INFINITY, f64::max);
@@ -486,7 +522,7 @@ pub fn fit_from_covariances(
     }
     let q = -(&a * c0 + c0 * a.transpose());
     let q = (&q + q.transpose()) * 0.5;
-    let eig = q.symmetric_eigen();
+    let eig = validate::symmetric_eigen(&q, "Q (prior fit)")?;
     let floor = INTENSITY_FLOOR * eig.eigenvalues.max().max(f64::MIN_POSITIVE);
     let mut values = eig.eigenvalues.clone();
     let mut clipped = 0;

@@ -1,6 +1,6 @@
 //! Input checks shared by the solvers (private).
 
-use nalgebra::DMatrix;
+use nalgebra::{Complex, DMatrix, Schur, SymmetricEigen};
 
 use crate::error::EstimatorError;
 
@@ -112,4 +112,40 @@ pub(crate) fn norm1(m: &DMatrix<f64>) -> f64 {
     m.column_iter()
         .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max)
+}
+
+/// Sweep bound of the QR iterations: LAPACK's `dlahqr` allows `30·max(10, n)` sweeps per
+/// eigenvalue; this is the same for all `n` eigenvalues together.
+pub(crate) fn eigen_sweeps(n: usize) -> usize {
+    30 * n.max(10) * n.max(1)
+}
+
+/// Eigenvalues of a general square matrix by nalgebra's Francis QR with a bounded number
+/// of sweeps (its `complex_eigenvalues` has no bound and never returns on, e.g., a cyclic
+/// permutation). Non-finite entries are refused before iterating.
+pub(crate) fn complex_eigenvalues(
+    m: &DMatrix<f64>,
+    matrix: &'static str,
+) -> Result<Vec<Complex<f64>>, EstimatorError> {
+    let sweeps = eigen_sweeps(m.nrows());
+    let fail = EstimatorError::EigenNotConverged { matrix, sweeps };
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(fail);
+    }
+    let schur = Schur::try_new(m.clone(), f64::EPSILON, sweeps).ok_or(fail)?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+/// Symmetric eigendecomposition with a bounded number of sweeps (as
+/// [`complex_eigenvalues`]).
+pub(crate) fn symmetric_eigen(
+    m: &DMatrix<f64>,
+    matrix: &'static str,
+) -> Result<SymmetricEigen<f64, nalgebra::Dyn>, EstimatorError> {
+    let sweeps = eigen_sweeps(m.nrows());
+    let fail = EstimatorError::EigenNotConverged { matrix, sweeps };
+    if !m.iter().all(|v| v.is_finite()) {
+        return Err(fail);
+    }
+    SymmetricEigen::try_new(m.clone(), f64::EPSILON, sweeps).ok_or(fail)
 }

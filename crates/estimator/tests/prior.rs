@@ -494,3 +494,61 @@ fn schedule_points_take_one_kind_of_prior() {
     let e = SpeedSchedule::from_toml_str(text).unwrap_err().to_string();
     assert!(e.contains("either"), "{e}");
 }
+
+/// Runs `f` on a thread and fails (rather than hanging the test run) if it has not
+/// returned within a generous 60 s; the cases below return in milliseconds when fixed.
+fn within_a_minute<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(60))
+        .expect("did not return: an unbounded eigenvalue iteration hangs")
+}
+
+#[test]
+fn regression_permutation_drift_is_refused_not_hung() {
+    // Found while writing the fuzz harness (fuzz/corpus/toml_loaders/coupled_permutation):
+    // a cyclic-permutation drift made nalgebra's unbounded Francis QR
+    // (`complex_eigenvalues`) loop forever inside `CoupledPrior::check`, so loading the
+    // TOML never returned. Its eigenvalues are the 8th roots of unity (unstable): refused.
+    let text = include_str!("../../../fuzz/corpus/toml_loaders/coupled_permutation");
+    let e = within_a_minute(move || EstimatorTuning::from_toml_str(text))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("force_model.coupled.drift_1ps"), "{e}");
+    // The same matrix through the fit's entry point: Φ = P is refused, not hung.
+    let perm = DMatrix::from_fn(8, 8, |i, j| if j == (i + 7) % 8 { 1.0 } else { 0.0 });
+    let eye = DMatrix::<f64>::identity(8, 8);
+    let r = within_a_minute(move || fit_from_covariances(&eye, &perm, 0.05));
+    assert!(r.is_err());
+}
+
+#[test]
+fn regression_barely_stable_drift_is_refused() {
+    // fuzz/corpus/toml_loaders/coupled_slow: drift −1e-300·I, Q = 1e20·I passed the check
+    // (stable, entries in range); its stationary rms is infinite, the design model's
+    // state scale non-finite, and `EstimatorGains::new` hung in the observability QR.
+    // Now the check needs a stationary rms within the per-channel ranges.
+    let text = include_str!("../../../fuzz/corpus/toml_loaders/coupled_slow");
+    let e = within_a_minute(move || EstimatorTuning::from_toml_str(text))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("force_model.coupled") && e.contains("stationary rms"),
+        "{e}"
+    );
+    // A channel the intensity never drives has a zero stationary rms: refused too.
+    let mut q = [[0.0; 8]; 8];
+    q[0][0] = 1e6;
+    let drift = std::array::from_fn(|i| std::array::from_fn(|j| if i == j { -20.0 } else { 0.0 }));
+    let e = CoupledPrior::new(drift, q).unwrap_err().to_string();
+    assert!(e.contains("stationary rms"), "{e}");
+    // Near the bound: the diagonal prior of rms 0.99e6 on every channel is accepted
+    // (1 % margin for the Lyapunov solve's rounding); 1.01e6 exceeds the force channels'
+    // 1e6 N and is refused.
+    let ok = CoupledPrior::diagonal(0.05, &[0.99e6; 8]);
+    ok.check().unwrap();
+    let over = CoupledPrior::diagonal(0.05, &[1.01e6; 8]);
+    assert!(over.check().is_err());
+}
