@@ -15,8 +15,8 @@ pub mod table;
 use contact_model::AdhesionSet;
 use estimator::{
     CoupledPrior, EstimatorGains, EstimatorTuning, FixedLagSmoother, N_CHANNELS, N_SENSORS,
-    PriorFitOptions, RunWeighting, ScheduledEstimator, ScheduledGains, SensorLayout,
-    SpeedSchedule, fit_coupled_prior,
+    PriorFitOptions, RunWeighting, ScheduledEstimator, ScheduledGains, SensorLayout, SpeedSchedule,
+    fit_coupled_prior,
 };
 use vehicle_dynamics::{Scenario, ScenarioFile, TrackProfile, Vehicle, VehicleParams};
 
@@ -231,21 +231,23 @@ pub fn estimator_stream(data: &[u8]) {
     };
     // `since` counts the pushes since the smoother (re)started: the first LAG return
     // nothing.
-    let mut run = |smoother: &mut FixedLagSmoother,
-                   since: &mut usize,
-                   s: &[f64; N_SENSORS],
-                   speed: f64| {
-        check(&plain.update(s), "filter");
-        assert!(plain.state().iter().all(|v| v.is_finite()), "filter state");
-        check(&sched.update_at_speed(s, speed), "scheduled");
-        assert!(sched.filter().state().iter().all(|v| v.is_finite()));
-        *since += 1;
-        let out = smoother.push(s);
-        assert_eq!(out.is_some(), *since > LAG, "push {since} after a start, lag {LAG}");
-        if let Some(e) = out {
-            check(&e, "smoother");
-        }
-    };
+    let mut run =
+        |smoother: &mut FixedLagSmoother, since: &mut usize, s: &[f64; N_SENSORS], speed: f64| {
+            check(&plain.update(s), "filter");
+            assert!(plain.state().iter().all(|v| v.is_finite()), "filter state");
+            check(&sched.update_at_speed(s, speed), "scheduled");
+            assert!(sched.filter().state().iter().all(|v| v.is_finite()));
+            *since += 1;
+            let out = smoother.push(s);
+            assert_eq!(
+                out.is_some(),
+                *since > LAG,
+                "push {since} after a start, lag {LAG}"
+            );
+            if let Some(e) = out {
+                check(&e, "smoother");
+            }
+        };
     let finish = |smoother: &mut FixedLagSmoother, since: &mut usize| {
         let pending = smoother.pending();
         assert_eq!(pending, (*since).min(LAG), "pending after {since} pushes");
@@ -312,7 +314,11 @@ pub fn classifier_stream(data: &[u8]) {
         }
         let modes = tracker.update(s, speed);
         let c = cls.push(&e.torque_yaw_nm, &acc, &gyro, speed, None, Some(modes));
-        assert!(c.condition < k, "condition {} outside {k} classes", c.condition);
+        assert!(
+            c.condition < k,
+            "condition {} outside {k} classes",
+            c.condition
+        );
         assert!(
             c.confidence.is_finite() && (0.0..=1.0).contains(&c.confidence),
             "confidence {}",
@@ -330,7 +336,11 @@ pub fn classifier_stream(data: &[u8]) {
             }
         }
         let speed = value(&mut bytes).unwrap_or(30.0);
-        let speed = if speed.is_finite() { 1.0 + (speed.abs() % 99.0) } else { 30.0 };
+        let speed = if speed.is_finite() {
+            1.0 + (speed.abs() % 99.0)
+        } else {
+            30.0
+        };
         run(&s, speed);
         rows += 1;
     }
@@ -353,15 +363,20 @@ fn splitmix(state: &mut u64) -> f64 {
 /// samples at 200 Hz), a lag of 1–20 samples and either run weighting. A run is either
 /// raw (every value from the bytes, same encoding as [`estimator_stream`]; the run ends
 /// with the bytes) or synthetic (an 8-channel AR(1) with coefficient, neighbour coupling,
-/// scale and seed from the bytes, then up to four samples overwritten by byte-chosen
-/// values, specials included). Never a panic or a hang; an accepted fit passes
+/// scale and seed from the bytes, then 0–4 samples (a count byte) overwritten by
+/// byte-chosen values, specials included). Never a panic or a hang; an accepted fit passes
 /// `CoupledPrior::check`, reports the lag and sample count it was given, a finite negative
 /// slowest decay, a finite covariance and a finite stationary rms.
 pub fn prior_fit(data: &[u8]) {
+    let _ = prior_fit_checked(data);
+}
+
+/// [`prior_fit`], returning the accepted fit (after its checks) for the replay tests.
+pub fn prior_fit_checked(data: &[u8]) -> Option<estimator::CoupledPriorFit> {
     const TS: f64 = 0.005;
     let mut bytes = data.iter();
     let (Some(&head), Some(&lag_byte)) = (bytes.next(), bytes.next()) else {
-        return;
+        return None;
     };
     let n_runs = 1 + usize::from(head % 3);
     let lag = 1 + usize::from(lag_byte % 20);
@@ -372,8 +387,7 @@ pub fn prior_fit(data: &[u8]) {
     };
     let mut runs: Vec<Vec<[f64; N_CHANNELS]>> = Vec::new();
     for _ in 0..n_runs {
-        let (Some(&l0), Some(&l1), Some(&kind)) = (bytes.next(), bytes.next(), bytes.next())
-        else {
+        let (Some(&l0), Some(&l1), Some(&kind)) = (bytes.next(), bytes.next(), bytes.next()) else {
             break;
         };
         let len = usize::from(u16::from_le_bytes([l0, l1])) % 601;
@@ -399,12 +413,13 @@ pub fn prior_fit(data: &[u8]) {
             for _ in 0..len {
                 let prev = x;
                 for c in 0..N_CHANNELS {
-                    x[c] = rho * prev[c] + coupling * prev[(c + 1) % N_CHANNELS]
-                        + splitmix(&mut seed);
+                    x[c] =
+                        rho * prev[c] + coupling * prev[(c + 1) % N_CHANNELS] + splitmix(&mut seed);
                 }
                 run.push(x.map(|v| v * scale));
             }
-            for _ in 0..4 {
+            let overrides = bytes.next().map_or(0, |b| b % 5);
+            for _ in 0..overrides {
                 let (Some(&i0), Some(&i1)) = (bytes.next(), bytes.next()) else {
                     break;
                 };
@@ -418,13 +433,11 @@ pub fn prior_fit(data: &[u8]) {
         runs.push(run);
     }
     if runs.is_empty() {
-        return;
+        return None;
     }
     let refs: Vec<&[[f64; N_CHANNELS]]> = runs.iter().map(Vec::as_slice).collect();
     let options = PriorFitOptions::new(lag as f64 * TS).with_weighting(weighting);
-    let Ok(fit) = fit_coupled_prior(&refs, TS, &options) else {
-        return;
-    };
+    let fit = fit_coupled_prior(&refs, TS, &options).ok()?;
     let prior: CoupledPrior = fit.prior;
     if let Err(e) = prior.check() {
         panic!("an accepted fit fails its own check: {e}");
@@ -444,5 +457,42 @@ pub fn prior_fit(data: &[u8]) {
             "an accepted fit has a non-finite stationary rms {rms:?}"
         ),
         Err(e) => panic!("an accepted fit has no stationary covariance: {e}"),
+    }
+    Some(fit)
+}
+
+#[cfg(test)]
+mod tests {
+    /// The seeds reach what they were written for: the synthetic runs give an accepted
+    /// fit (the deep path: logm, Lyapunov, checks), the degenerate ones are refused.
+    #[test]
+    fn prior_fit_seeds_reach_the_fit() {
+        let seed = |name: &str| {
+            std::fs::read(format!(
+                "{}/corpus/prior_fit/{name}",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .expect("seed file")
+        };
+        // synth_spikes: two finite spikes (5 and 40, of the order of the process).
+        for ok in ["synth_one", "synth_three_equal", "synth_spikes"] {
+            let fit = super::prior_fit_checked(&seed(ok));
+            assert!(fit.is_some(), "{ok}: expected an accepted fit");
+        }
+        // constant: scale 0; short: 20 samples at lag 20; raw_specials and
+        // synth_overrides: a NaN / ±inf / f64::MAX sample; synth_huge_scale: values near
+        // 1e300 (the covariance overflows, or the rms exceeds the check's range).
+        for refused in [
+            "constant",
+            "short",
+            "raw_specials",
+            "synth_overrides",
+            "synth_huge_scale",
+        ] {
+            assert!(
+                super::prior_fit_checked(&seed(refused)).is_none(),
+                "{refused}: expected a refusal"
+            );
+        }
     }
 }
