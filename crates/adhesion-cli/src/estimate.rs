@@ -272,14 +272,27 @@ pub enum SharedGains {
 }
 
 impl SharedGains {
+    /// The design for sample interval `dt`: `schedule` = None for one prior (the
+    /// tuning's), Some(None) for the bundled speed schedule, Some(Some(file)) for a
+    /// schedule TOML (see [`schedule_choice`]).
+    pub fn new(
+        vehicle: Option<&PathBuf>,
+        tuning: Option<&PathBuf>,
+        schedule: Option<Option<&PathBuf>>,
+        dt: f64,
+    ) -> Result<Self> {
+        Ok(match schedule {
+            None => Self::Plain(Arc::new(build_gains(vehicle, tuning, dt)?)),
+            Some(file) => {
+                Self::Scheduled(Arc::new(build_scheduled_gains(vehicle, tuning, file, dt)?))
+            }
+        })
+    }
+
     /// The bundled design for the bundled vehicle at sample interval `dt`: the speed
     /// schedule, or the one prior of default.toml with `fixed_prior`.
     pub fn bundled(fixed_prior: bool, dt: f64) -> Result<Self> {
-        Ok(if fixed_prior {
-            Self::Plain(Arc::new(build_gains(None, None, dt)?))
-        } else {
-            Self::Scheduled(Arc::new(build_scheduled_gains(None, None, None, dt)?))
-        })
+        Self::new(None, None, (!fixed_prior).then_some(None), dt)
     }
 
     /// A fresh filter on these gains.
@@ -300,23 +313,14 @@ pub enum Filter {
 }
 
 impl Filter {
-    /// Builds the filter; `schedule` = None for the plain design, Some(None) for the
-    /// bundled speed schedule, Some(Some(file)) for a schedule TOML (see
-    /// [`schedule_choice`]).
+    /// Builds the filter (arguments as [`SharedGains::new`]).
     pub fn new(
         vehicle: Option<&PathBuf>,
         tuning: Option<&PathBuf>,
         schedule: Option<Option<&PathBuf>>,
         dt: f64,
     ) -> Result<Self> {
-        match schedule {
-            None => Ok(Self::Plain(Estimator::new(Arc::new(build_gains(
-                vehicle, tuning, dt,
-            )?)))),
-            Some(file) => Ok(Self::Scheduled(ScheduledEstimator::new(Arc::new(
-                build_scheduled_gains(vehicle, tuning, file, dt)?,
-            )))),
-        }
+        Ok(SharedGains::new(vehicle, tuning, schedule, dt)?.filter())
     }
 
     /// One sample at speed `speed_mps` (ignored by the plain design).
@@ -476,36 +480,16 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         speed_pos.is_some(),
     );
     let lag_samples = (args.lag / dt).round() as usize;
-    let (mut est, mut smoother) = match choice {
-        None => {
-            let g = Arc::new(build_gains(
-                args.vehicle.as_ref(),
-                args.tuning.as_ref(),
-                dt,
-            )?);
-            let sm = match lag_samples {
-                0 => None,
-                n => Some(Smoother::Plain(
-                    FixedLagSmoother::new(g.clone(), n).context("smoother")?,
-                )),
-            };
-            (Filter::Plain(Estimator::new(g)), sm)
-        }
-        Some(file) => {
-            let g = Arc::new(build_scheduled_gains(
-                args.vehicle.as_ref(),
-                args.tuning.as_ref(),
-                file,
-                dt,
-            )?);
-            let sm = match lag_samples {
-                0 => None,
-                n => Some(Smoother::Scheduled(
-                    ScheduledSmoother::new(g.clone(), n).context("smoother")?,
-                )),
-            };
-            (Filter::Scheduled(ScheduledEstimator::new(g)), sm)
-        }
+    let shared = SharedGains::new(args.vehicle.as_ref(), args.tuning.as_ref(), choice, dt)?;
+    let mut est = shared.filter();
+    let mut smoother = match (&shared, lag_samples) {
+        (_, 0) => None,
+        (SharedGains::Plain(g), n) => Some(Smoother::Plain(
+            FixedLagSmoother::new(g.clone(), n).context("smoother")?,
+        )),
+        (SharedGains::Scheduled(g), n) => Some(Smoother::Scheduled(
+            ScheduledSmoother::new(g.clone(), n).context("smoother")?,
+        )),
     };
     // Smoother mode: the rows waiting for their estimate (time, pass-through, truth),
     // oldest first, at most `lag + 1`; their buffers are recycled.
