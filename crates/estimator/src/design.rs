@@ -406,21 +406,21 @@ impl DesignModel {
         let mut g = DMatrix::<f64>::zeros(n, N_CHANNELS);
         let mut q = DMatrix::<f64>::zeros(N_CHANNELS, N_CHANNELS);
         let mut hidden_state = Vec::with_capacity(hidden.len());
-        // A coupled prior replaces the per-channel one (its rms sets the state scale).
-        let coupled_rms = match &fm.coupled {
-            Some(c) => Some(c.stationary_rms()?),
-            None => None,
-        };
-        if let (Some(c), Some(_)) = (&fm.coupled, &coupled_rms) {
-            for i in 0..N_CHANNELS {
-                g[(FORCE_STATE0 + i, i)] = 1.0;
-                for j in 0..N_CHANNELS {
-                    a[(FORCE_STATE0 + i, FORCE_STATE0 + j)] = c.drift_1ps[i][j];
-                    q[(i, j)] = c.intensity[i][j];
+        // A coupled prior replaces the per-channel one (its stationary rms sets the state
+        // scale); the per-channel loop below then has nothing to do.
+        let rms = match &fm.coupled {
+            Some(c) => {
+                for i in 0..N_CHANNELS {
+                    g[(FORCE_STATE0 + i, i)] = 1.0;
+                    for j in 0..N_CHANNELS {
+                        a[(FORCE_STATE0 + i, FORCE_STATE0 + j)] = c.drift_1ps[i][j];
+                        q[(i, j)] = c.intensity[i][j];
+                    }
                 }
+                c.stationary_rms()?
             }
-        }
-        let rms = coupled_rms.unwrap_or(rms);
+            None => rms,
+        };
         for ch in (0..N_CHANNELS).filter(|_| fm.coupled.is_none()) {
             let f = FORCE_STATE0 + ch;
             g[(f, ch)] = 1.0;
