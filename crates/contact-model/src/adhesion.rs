@@ -1,13 +1,13 @@
 //! Adhesion conditions: named Polach parameter sets.
 //!
-//! | name | k_A | k_S | μ0 | A | B [s/m] | provenance |
+//! | name | k_A | k_S | μ0 | A | B \[s/m\] | provenance |
 //! |---|---|---|---|---|---|---|
 //! | `dry` | 1.00 | 0.40 | 0.55 | 0.40 | 0.60 | Polach, Wear 258 (2005), Table 2 |
 //! | `wet` | 0.30 | 0.10 | 0.30 | 0.40 | 0.20 | Polach, Wear 258 (2005), Table 2 |
 //! | `low` | 0.10 | 0.03 | 0.10 | 0.40 | 0.20 | **project assumption** |
 //! | `very-low` | 0.05 | 0.015 | 0.05 | 0.40 | 0.20 | **project assumption** |
 //!
-//! The paper's own low and very-low sets are in its reference [15], which the project does
+//! The paper's own low and very-low sets are in its reference \[15\], which the project does
 //! not have. The two assumed sets follow the usual railway reading (low adhesion ≈ μ
 //! 0.05–0.1 from leaf film, very low < 0.05) with a proportionally reduced initial slope.
 //! Note that with these sets `very-low` gives exactly half the force of `low` at every

@@ -70,7 +70,7 @@ impl Contact {
         })
     }
 
-    /// Normal load Q [N].
+    /// Normal load Q \[N\].
     pub fn normal_load_n(&self) -> f64 {
         self.normal_load_n
     }
@@ -78,7 +78,7 @@ impl Contact {
     pub fn ellipse(&self) -> &ContactEllipse {
         &self.ellipse
     }
-    /// Shear modulus G [Pa].
+    /// Shear modulus G \[Pa\].
     pub fn shear_modulus_pa(&self) -> f64 {
         self.shear_modulus_pa
     }
@@ -86,27 +86,27 @@ impl Contact {
     pub fn kalker(&self) -> &KalkerCoefficients {
         &self.kalker
     }
-    /// Longitudinal creep coefficient f11 = G·a·b·c11 [N].
+    /// Longitudinal creep coefficient f11 = G·a·b·c11 \[N\].
     pub fn f11_n(&self) -> f64 {
         self.f11_n
     }
-    /// Lateral creep coefficient f22 = G·a·b·c22 [N].
+    /// Lateral creep coefficient f22 = G·a·b·c22 \[N\].
     pub fn f22_n(&self) -> f64 {
         self.f22_n
     }
-    /// Lateral/spin coefficient f23 = G·(ab)^(3/2)·c23 [N·m].
+    /// Lateral/spin coefficient f23 = G·(ab)^(3/2)·c23 \[N·m\].
     pub fn f23_nm(&self) -> f64 {
         let ab = self.ellipse.semi_axis_a_m() * self.ellipse.semi_axis_b_m();
         self.shear_modulus_pa * ab.powf(1.5) * self.kalker.c23
     }
 }
 
-/// Longitudinal and lateral creepage [-] (see the module's sign convention).
+/// Longitudinal and lateral creepage \[-\] (see the module's sign convention).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Creepage {
-    /// ξ_x, along the track [-].
+    /// ξ_x, along the track \[-\].
     pub longitudinal: f64,
-    /// ξ_y, lateral [-].
+    /// ξ_y, lateral \[-\].
     pub lateral: f64,
 }
 
@@ -118,23 +118,23 @@ impl Creepage {
             lateral: magnitude * angle_rad.sin(),
         }
     }
-    /// Magnitude √(ξ_x² + ξ_y²) [-].
+    /// Magnitude √(ξ_x² + ξ_y²) \[-\].
     pub fn magnitude(&self) -> f64 {
         self.longitudinal.hypot(self.lateral)
     }
 }
 
-/// Tangential force on the wheel [N].
+/// Tangential force on the wheel \[N\].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CreepForce {
-    /// F_x along the track [N].
+    /// F_x along the track \[N\].
     pub longitudinal_n: f64,
-    /// F_y lateral [N].
+    /// F_y lateral \[N\].
     pub lateral_n: f64,
 }
 
 impl CreepForce {
-    /// Magnitude [N].
+    /// Magnitude \[N\].
     pub fn magnitude_n(&self) -> f64 {
         self.longitudinal_n.hypot(self.lateral_n)
     }
@@ -146,7 +146,7 @@ impl CreepForce {
 /// not allocate. Non-finite creepage or speed is not checked here (this is the hot path of
 /// the vehicle model); the caller validates its inputs once.
 pub trait CreepLaw: Send + Sync + std::fmt::Debug {
-    /// Force on the wheel for `creepage` at vehicle speed `speed_mps` [m/s].
+    /// Force on the wheel for `creepage` at vehicle speed `speed_mps` \[m/s\].
     fn force(&self, contact: &Contact, creepage: Creepage, speed_mps: f64) -> CreepForce;
 
     /// Ratio of this law's small-creepage slope to Kalker's (1 for the full linear law,
@@ -221,15 +221,15 @@ impl CreepLaw for LinearKalker {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolachParams {
-    /// k_A [-].
+    /// k_A \[-\].
     pub k_a: f64,
-    /// k_S [-].
+    /// k_S \[-\].
     pub k_s: f64,
-    /// μ0 [-].
+    /// μ0 \[-\].
     pub mu_0: f64,
-    /// A = μ∞/μ0 [-].
+    /// A = μ∞/μ0 \[-\].
     pub limit_friction_ratio: f64,
-    /// B [s/m].
+    /// B \[s/m\].
     pub friction_decay_s_per_m: f64,
 }
 
@@ -274,7 +274,7 @@ impl PolachParams {
         0.5 * (self.k_a + self.k_s)
     }
 
-    /// Friction coefficient μ = μ0·[(1 − A)·e^(−B·w) + A] at slip velocity `w` [m/s].
+    /// Friction coefficient μ = μ0·[(1 − A)·e^(−B·w) + A] at slip velocity `w` \[m/s\].
     #[inline]
     pub fn friction(&self, slip_velocity_mps: f64) -> f64 {
         let a = self.limit_friction_ratio;
@@ -313,7 +313,7 @@ impl Polach {
         &self.params
     }
 
-    /// Force magnitude F [N] for creepage magnitude `s` with combined coefficient `c`.
+    /// Force magnitude F \[N\] for creepage magnitude `s` with combined coefficient `c`.
     #[inline]
     fn magnitude(&self, contact: &Contact, c_times_s: f64, s: f64, speed_mps: f64) -> f64 {
         let p = &self.params;

@@ -52,22 +52,22 @@ impl ContactEllipse {
         })
     }
 
-    /// Longitudinal semi-axis a [m].
+    /// Longitudinal semi-axis a \[m\].
     pub fn semi_axis_a_m(&self) -> f64 {
         self.semi_axis_a_m
     }
 
-    /// Lateral semi-axis b [m].
+    /// Lateral semi-axis b \[m\].
     pub fn semi_axis_b_m(&self) -> f64 {
         self.semi_axis_b_m
     }
 
-    /// The ratio a/b [-], the argument of Kalker's table.
+    /// The ratio a/b \[-\], the argument of Kalker's table.
     pub fn ratio_a_over_b(&self) -> f64 {
         self.semi_axis_a_m / self.semi_axis_b_m
     }
 
-    /// Area π·a·b [m²].
+    /// Area π·a·b \[m²\].
     pub fn area_m2(&self) -> f64 {
         std::f64::consts::PI * self.semi_axis_a_m * self.semi_axis_b_m
     }
@@ -85,32 +85,32 @@ impl ContactEllipse {
 /// | `poisson_ratio` | - | (0, 0.5) |
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzInputs {
-    /// Normal load Q on the contact [N].
+    /// Normal load Q on the contact \[N\].
     pub normal_load_n: f64,
-    /// Wheel rolling radius, the curvature radius along x [m].
+    /// Wheel rolling radius, the curvature radius along x \[m\].
     pub wheel_rolling_radius_m: f64,
-    /// Wheel tread transverse radius [m]; `None` for a straight (conical) tread.
+    /// Wheel tread transverse radius \[m\]; `None` for a straight (conical) tread.
     pub wheel_transverse_radius_m: Option<f64>,
-    /// Rail head transverse (crown) radius [m].
+    /// Rail head transverse (crown) radius \[m\].
     pub rail_transverse_radius_m: f64,
-    /// Young's modulus E of both bodies [Pa].
+    /// Young's modulus E of both bodies \[Pa\].
     pub youngs_modulus_pa: f64,
-    /// Poisson's ratio ν of both bodies [-].
+    /// Poisson's ratio ν of both bodies \[-\].
     pub poisson_ratio: f64,
 }
 
 /// Full result of a Hertz calculation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HertzSolution {
-    /// Longitudinal semi-axis a [m].
+    /// Longitudinal semi-axis a \[m\].
     pub semi_axis_a_m: f64,
-    /// Lateral semi-axis b [m].
+    /// Lateral semi-axis b \[m\].
     pub semi_axis_b_m: f64,
-    /// Maximum contact pressure p0 = 3Q/(2πab) [Pa].
+    /// Maximum contact pressure p0 = 3Q/(2πab) \[Pa\].
     pub max_pressure_pa: f64,
-    /// Relative curvature half-sum along x, A [1/m].
+    /// Relative curvature half-sum along x, A \[1/m\].
     pub curvature_a_per_m: f64,
-    /// Relative curvature half-sum along y, B [1/m].
+    /// Relative curvature half-sum along y, B \[1/m\].
     pub curvature_b_per_m: f64,
 }
 
@@ -158,7 +158,7 @@ impl HertzInputs {
 }
 
 /// Hertz semi-axes (a along the direction of curvature `curv_a`, b along `curv_b`) for
-/// load `q` [N], relative curvature half-sums [1/m] and combined modulus `e_star` [Pa].
+/// load `q` \[N\], relative curvature half-sums \[1/m\] and combined modulus `e_star` \[Pa\].
 pub fn hertz_semi_axes(
     q: f64,
     curv_a: f64,

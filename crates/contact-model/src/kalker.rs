@@ -159,11 +159,11 @@ const NU_NODES: [f64; 3] = [0.0, 0.25, 0.5];
 /// Kalker's dimensionless linear creep coefficients for one contact.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KalkerCoefficients {
-    /// Longitudinal coefficient c11 [-].
+    /// Longitudinal coefficient c11 \[-\].
     pub c11: f64,
-    /// Lateral coefficient c22 [-].
+    /// Lateral coefficient c22 \[-\].
     pub c22: f64,
-    /// Lateral/spin coefficient c23 [-].
+    /// Lateral/spin coefficient c23 \[-\].
     pub c23: f64,
 }
 
