@@ -35,9 +35,9 @@ pub enum VehicleError {
     PatchOrder {
         /// 1-based patch number.
         index: usize,
-        /// Start [m].
+        /// Start \[m\].
         start_m: f64,
-        /// End [m].
+        /// End \[m\].
         end_m: f64,
     },
     /// A speed profile that is not usable.
@@ -51,13 +51,13 @@ pub enum VehicleError {
         "irregularity profile covers {have_from_m} m to {have_to_m} m, but the run needs {need_from_m} m to {need_to_m} m (all wheelsets over the whole run); distance_m is in metres (a column in km looks 1000 times too short)"
     )]
     IrregularityTooShort {
-        /// Profile start [m].
+        /// Profile start \[m\].
         have_from_m: f64,
-        /// Profile end [m].
+        /// Profile end \[m\].
         have_to_m: f64,
-        /// Needed start [m].
+        /// Needed start \[m\].
         need_from_m: f64,
-        /// Needed end [m].
+        /// Needed end \[m\].
         need_to_m: f64,
     },
     /// A per-sensor table names a site that does not exist.
@@ -74,7 +74,7 @@ pub enum VehicleError {
     /// The simulation state became non-finite (should not happen with valid inputs).
     #[error("simulation diverged at t = {time_s} s (state not finite)")]
     Diverged {
-        /// Time [s].
+        /// Time \[s\].
         time_s: f64,
     },
 }

@@ -22,15 +22,15 @@ use rand_chacha::rand_core::{Rng, SeedableRng};
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
 
-/// Ω_c of ERRI B176 [rad/m].
+/// Ω_c of ERRI B176 \[rad/m\].
 pub const ERRI_OMEGA_C: f64 = 0.8246;
-/// Ω_r of ERRI B176 [rad/m].
+/// Ω_r of ERRI B176 \[rad/m\].
 pub const ERRI_OMEGA_R: f64 = 0.0206;
-/// Lowest synthesised spatial frequency [rad/m] (wavelength 628 m).
+/// Lowest synthesised spatial frequency \[rad/m\] (wavelength 628 m).
 pub const OMEGA_MIN: f64 = 0.01;
-/// Highest synthesised spatial frequency [rad/m] (wavelength 2.1 m).
+/// Highest synthesised spatial frequency \[rad/m\] (wavelength 2.1 m).
 pub const OMEGA_MAX: f64 = 3.0;
-/// Grid spacing of synthesised profiles [m].
+/// Grid spacing of synthesised profiles \[m\].
 pub const GRID_DX_M: f64 = 0.05;
 /// Smallest synthesis grid (points).
 pub const MIN_GRID_POINTS: usize = 1 << 17;
@@ -62,7 +62,7 @@ impl IrregularityLevel {
         Self::ALL.into_iter().find(|l| l.name() == name)
     }
 
-    /// The spectrum constant A [m·rad].
+    /// The spectrum constant A \[m·rad\].
     pub fn constant_m_rad(self) -> f64 {
         match self {
             IrregularityLevel::Low => 2.119e-7,
@@ -70,12 +70,12 @@ impl IrregularityLevel {
         }
     }
 
-    /// One-sided PSD S(Ω) [m²/(rad/m)] at spatial frequency `omega` [rad/m].
+    /// One-sided PSD S(Ω) \[m²/(rad/m)\] at spatial frequency `omega` \[rad/m\].
     pub fn psd(self, omega: f64) -> f64 {
         erri_psd(self.constant_m_rad(), omega)
     }
 
-    /// Closed-form variance ∫ S dΩ between `lo` and `hi` [rad/m] → [m²].
+    /// Closed-form variance ∫ S dΩ between `lo` and `hi` \[rad/m\] → \[m²\].
     pub fn band_variance(self, lo: f64, hi: f64) -> f64 {
         let (wc, wr) = (ERRI_OMEGA_C, ERRI_OMEGA_R);
         let prim = |w: f64| (w / wr).atan() / wr - (w / wc).atan() / wc;
@@ -83,7 +83,7 @@ impl IrregularityLevel {
     }
 }
 
-/// ERRI B176 one-sided PSD with constant `a` [m·rad] at `omega` [rad/m].
+/// ERRI B176 one-sided PSD with constant `a` \[m·rad\] at `omega` \[rad/m\].
 pub fn erri_psd(a: f64, omega: f64) -> f64 {
     let (wc, wr) = (ERRI_OMEGA_C, ERRI_OMEGA_R);
     a * wc * wc / ((omega * omega + wr * wr) * (omega * omega + wc * wc))
@@ -210,19 +210,19 @@ impl TrackProfile {
         self
     }
 
-    /// First covered distance [m].
+    /// First covered distance \[m\].
     pub fn start_m(&self) -> f64 {
         self.start_m
     }
-    /// Last covered distance [m].
+    /// Last covered distance \[m\].
     pub fn end_m(&self) -> f64 {
         self.start_m + (self.values_m.len() - 1) as f64 * self.dx_m
     }
-    /// Grid spacing [m].
+    /// Grid spacing \[m\].
     pub fn dx_m(&self) -> f64 {
         self.dx_m
     }
-    /// Grid values [m].
+    /// Grid values \[m\].
     pub fn values_m(&self) -> &[f64] {
         &self.values_m
     }
@@ -240,7 +240,7 @@ impl TrackProfile {
         Ok(())
     }
 
-    /// Alignment at distance `x_m` [m] (Catmull–Rom interpolation; held constant beyond
+    /// Alignment at distance `x_m` \[m\] (Catmull–Rom interpolation; held constant beyond
     /// the ends).
     #[inline]
     pub fn at(&self, x_m: f64) -> f64 {

@@ -94,7 +94,7 @@ const SITE_DOF: [(usize, usize); N_SITES] = [
 ];
 
 /// The geometric part of a suspension element's deflection on curved track: the element
-/// joins the body at site `from` to the body at site `to`, whose attachment is `lever` [m]
+/// joins the body at site `from` to the body at site `to`, whose attachment is `lever` \[m\]
 /// ahead of `to`'s centre (`lever` = s_from − s_to along the track).
 /// Lateral: δ_geo = Y(s_from) − Y(s_to) − lever·θ(s_to) (the versine: κ·lever²/2 on a
 /// constant curve); yaw: δ_geo = θ(s_from) − θ(s_to) (κ·lever on a constant curve).
@@ -106,14 +106,14 @@ struct ElementGeometry {
     yaw: bool,
 }
 
-/// One linear spring–damper on the deflection δ = Σ coef·q[idx].
+/// One linear spring–damper on the deflection δ = Σ coef·q\[idx\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SuspensionElement {
     /// What it is, for reports.
     pub name: &'static str,
-    /// Stiffness [N/m or N·m/rad].
+    /// Stiffness \[N/m or N·m/rad\].
     pub stiffness: f64,
-    /// Damping [N·s/m or N·m·s/rad].
+    /// Damping \[N·s/m or N·m·s/rad\].
     pub damping: f64,
     /// Coordinates involved.
     pub idx: [usize; 3],
@@ -124,18 +124,18 @@ pub struct SuspensionElement {
 /// Wheel/rail force terms on one wheelset.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelsetForces {
-    /// Lateral creep force F_y,L + F_y,R [N].
+    /// Lateral creep force F_y,L + F_y,R \[N\].
     pub creep_lateral_n: f64,
-    /// Yaw creep torque −l·(F_x,L − F_x,R) [N·m].
+    /// Yaw creep torque −l·(F_x,L − F_x,R) \[N·m\].
     pub creep_yaw_nm: f64,
-    /// Gravitational stiffness force −K_gy·(y − d) [N].
+    /// Gravitational stiffness force −K_gy·(y − d) \[N\].
     pub gravitational_n: f64,
-    /// Flange force (0 inside the clearance) [N].
+    /// Flange force (0 inside the clearance) \[N\].
     pub flange_n: f64,
 }
 
 impl WheelsetForces {
-    /// Total lateral wheel/rail force [N].
+    /// Total lateral wheel/rail force \[N\].
     pub fn lateral_n(&self) -> f64 {
         self.creep_lateral_n + self.gravitational_n + self.flange_n
     }
@@ -146,30 +146,30 @@ impl WheelsetForces {
 pub struct WheelRail {
     /// Contact (same static load and ellipse at all eight wheels).
     pub contact: Contact,
-    /// Contact semi-spacing l [m].
+    /// Contact semi-spacing l \[m\].
     pub semi_spacing_m: f64,
-    /// Rolling radius r0 [m].
+    /// Rolling radius r0 \[m\].
     pub rolling_radius_m: f64,
-    /// Conicity λ [-].
+    /// Conicity λ \[-\].
     pub conicity: f64,
-    /// Gravitational stiffness K_gy per wheelset [N/m].
+    /// Gravitational stiffness K_gy per wheelset \[N/m\].
     pub gravitational_stiffness_n_per_m: f64,
-    /// Flangeway clearance δ_f [m].
+    /// Flangeway clearance δ_f \[m\].
     pub flange_clearance_m: f64,
-    /// Flange stiffness K_f [N/m].
+    /// Flange stiffness K_f \[N/m\].
     pub flange_stiffness_n_per_m: f64,
 }
 
 /// The motion of one wheelset (absolute, straight track).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelsetMotion {
-    /// Lateral displacement y [m].
+    /// Lateral displacement y \[m\].
     pub lateral_m: f64,
-    /// Yaw ψ [rad].
+    /// Yaw ψ \[rad\].
     pub yaw_rad: f64,
-    /// Lateral velocity ẏ [m/s].
+    /// Lateral velocity ẏ \[m/s\].
     pub lateral_velocity_mps: f64,
-    /// Yaw rate ψ̇ [rad/s].
+    /// Yaw rate ψ̇ \[rad/s\].
     pub yaw_rate_radps: f64,
 }
 
@@ -187,8 +187,8 @@ impl WheelsetMotion {
 }
 
 impl WheelRail {
-    /// Forces on a wheelset in motion `m`, over track alignment `alignment_m` [m], at
-    /// speed `speed_mps` [m/s] (> 0), for creep law `law`.
+    /// Forces on a wheelset in motion `m`, over track alignment `alignment_m` \[m\], at
+    /// speed `speed_mps` \[m/s\] (> 0), for creep law `law`.
     #[inline]
     pub fn forces(
         &self,
@@ -200,7 +200,7 @@ impl WheelRail {
         self.forces_on_curve(law, m, alignment_m, speed_mps, 0.0)
     }
 
-    /// As [`WheelRail::forces`] on track of curvature `curvature_1pm` [1/m] (+ left), with
+    /// As [`WheelRail::forces`] on track of curvature `curvature_1pm` \[1/m\] (+ left), with
     /// the motion relative to the track (y from the centreline, ψ from the tangent, ψ̇ the
     /// yaw rate relative to the track): the longitudinal creepage gains the curve term
     /// ∓l·κ (the left wheel's contact moves at V − l·(ψ̇ + V·κ)), so
@@ -277,27 +277,27 @@ impl WheelRail {
 /// Partial derivatives of the linearised wheel/rail force F and torque M of a wheelset.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearWheelRail {
-    /// ∂F/∂y [N/m].
+    /// ∂F/∂y \[N/m\].
     pub f_y: f64,
-    /// ∂F/∂ψ [N/rad].
+    /// ∂F/∂ψ \[N/rad\].
     pub f_psi: f64,
-    /// ∂F/∂ẏ [N·s/m].
+    /// ∂F/∂ẏ \[N·s/m\].
     pub f_ydot: f64,
-    /// ∂M/∂y [N·m/m].
+    /// ∂M/∂y \[N·m/m\].
     pub m_y: f64,
-    /// ∂M/∂ψ̇ [N·m·s/rad].
+    /// ∂M/∂ψ̇ \[N·m·s/rad\].
     pub m_psidot: f64,
-    /// ∂F/∂d [N/m].
+    /// ∂F/∂d \[N/m\].
     pub f_d: f64,
-    /// ∂M/∂d [N·m/m].
+    /// ∂M/∂d \[N·m/m\].
     pub m_d: f64,
 }
 
-/// Gravitational acceleration used for static loads [m/s²].
+/// Gravitational acceleration used for static loads \[m/s²\].
 pub const GRAVITY_MPS2: f64 = 9.81;
 
-/// Lateral specific force of a body following the track at speed `v` [m/s], in the
-/// canted track plane: V²κ·cos φ − g·sin φ [m/s²] (the cant-deficiency acceleration;
+/// Lateral specific force of a body following the track at speed `v` \[m/s\], in the
+/// canted track plane: V²κ·cos φ − g·sin φ \[m/s²\] (the cant-deficiency acceleration;
 /// 0 at balance cant tan φ = V²κ/g).
 #[inline]
 pub fn cant_deficiency_mps2(track: &TrackPoint, speed_mps: f64) -> f64 {
@@ -313,11 +313,11 @@ pub struct Vehicle {
     masses: [f64; N_DOF],
     elements: Vec<SuspensionElement>,
     wheel_rail: WheelRail,
-    /// Distance of each wheelset behind the leading one [m].
+    /// Distance of each wheelset behind the leading one \[m\].
     wheelset_offsets_m: [f64; N_WHEELSETS],
-    /// Longitudinal position of each wheelset relative to the body centre [m] (+ forward).
+    /// Longitudinal position of each wheelset relative to the body centre \[m\] (+ forward).
     wheelset_x_m: [f64; N_WHEELSETS],
-    /// Distance of each site behind the leading wheelset [m].
+    /// Distance of each site behind the leading wheelset \[m\].
     site_offsets_m: [f64; N_SITES],
     /// Geometric deflection terms, one per element (same order as `elements`).
     element_geometry: Vec<ElementGeometry>,
@@ -482,21 +482,21 @@ impl Vehicle {
     pub fn elements(&self) -> &[SuspensionElement] {
         &self.elements
     }
-    /// Diagonal of the mass matrix [kg or kg·m²], in coordinate order.
+    /// Diagonal of the mass matrix \[kg or kg·m²\], in coordinate order.
     pub fn masses(&self) -> &[f64; N_DOF] {
         &self.masses
     }
-    /// Distance of each wheelset behind the leading one [m].
+    /// Distance of each wheelset behind the leading one \[m\].
     pub fn wheelset_offsets_m(&self) -> &[f64; N_WHEELSETS] {
         &self.wheelset_offsets_m
     }
-    /// Longitudinal position of each wheelset relative to the body centre [m].
+    /// Longitudinal position of each wheelset relative to the body centre \[m\].
     pub fn wheelset_x_m(&self) -> &[f64; N_WHEELSETS] {
         &self.wheelset_x_m
     }
 
     /// Distance of each site (wheelsets 1–4, bogie centres 1–2, body centre; see
-    /// [`SITE_NAMES`]) behind the leading wheelset [m].
+    /// [`SITE_NAMES`]) behind the leading wheelset \[m\].
     pub fn site_offsets_m(&self) -> &[f64; N_SITES] {
         &self.site_offsets_m
     }
@@ -509,7 +509,7 @@ impl Vehicle {
 
     /// Generalised suspension forces on curved track, into `out`: the deflections are
     /// δ = Σ coef·q + δ_geo with the geometric terms of each element (see
-    /// [`ElementGeometry`]: primary yaw θ_w − θ_b ≈ ±a·κ, secondary yaw θ_b − θ_c ≈ ±L_c·κ,
+    /// `ElementGeometry`: primary yaw θ_w − θ_b ≈ ±a·κ, secondary yaw θ_b − θ_c ≈ ±L_c·κ,
     /// primary and secondary lateral the versines ≈ a²κ/2 and L_c²κ/2), and their rates
     /// δ̇_geo = V·(κ_from − κ_to) (yaw) and V·(θ_from − θ_to − lever·κ_to) (lateral).
     #[inline]
@@ -620,7 +620,7 @@ impl Vehicle {
     }
 
     /// State derivative ẋ for state `x`, given the wheel/rail forces on each wheelset
-    /// (lateral [N], yaw [N·m]). Also the accelerations q̈ are `dx[14..28]`.
+    /// (lateral \[N\], yaw \[N·m\]). Also the accelerations q̈ are `dx[14..28]`.
     #[inline]
     pub fn derivative(
         &self,
@@ -708,7 +708,7 @@ impl Vehicle {
         (&a_s + &b_f * kx, b_f * kd)
     }
 
-    /// Largest real part of the linearised vehicle's eigenvalues [1/s].
+    /// Largest real part of the linearised vehicle's eigenvalues \[1/s\].
     pub fn max_real_eigenvalue(&self, slope_factor: f64, speed_mps: f64) -> f64 {
         let (a, _) = self.linearised(slope_factor, speed_mps);
         a.complex_eigenvalues()
@@ -717,7 +717,7 @@ impl Vehicle {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
-    /// The largest rate [1/s] among the model's fast modes at speed `speed_mps` with full
+    /// The largest rate \[1/s\] among the model's fast modes at speed `speed_mps` with full
     /// Kalker creep: creep damping of wheelset lateral and yaw, and the stiffest springs.
     /// Used to choose the integration step.
     pub fn stiffness_rate(&self, speed_mps: f64) -> f64 {
@@ -748,13 +748,13 @@ impl Vehicle {
 pub struct SingleWheelset {
     /// Wheel/rail description.
     pub wheel_rail: WheelRail,
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass_kg: f64,
-    /// Yaw inertia [kg·m²].
+    /// Yaw inertia \[kg·m²\].
     pub yaw_inertia_kgm2: f64,
-    /// Lateral spring to ground [N/m].
+    /// Lateral spring to ground \[N/m\].
     pub lateral_stiffness_n_per_m: f64,
-    /// Yaw spring to ground [N·m/rad].
+    /// Yaw spring to ground \[N·m/rad\].
     pub yaw_stiffness_nm_per_rad: f64,
 }
 

@@ -46,15 +46,15 @@ pub struct VehicleParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GeometryParams {
-    /// Half the distance between bogie centres [m].
+    /// Half the distance between bogie centres \[m\].
     pub bogie_half_spacing_m: f64,
-    /// Half the bogie wheelbase [m].
+    /// Half the bogie wheelbase \[m\].
     pub half_wheelbase_m: f64,
-    /// Nominal wheel rolling radius r0 [m].
+    /// Nominal wheel rolling radius r0 \[m\].
     pub rolling_radius_m: f64,
-    /// Lateral semi-spacing of the contact points l [m].
+    /// Lateral semi-spacing of the contact points l \[m\].
     pub contact_semi_spacing_m: f64,
-    /// Equivalent conicity λ [-].
+    /// Equivalent conicity λ \[-\].
     pub conicity: f64,
 }
 
@@ -62,17 +62,17 @@ pub struct GeometryParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MassParams {
-    /// Body mass [kg].
+    /// Body mass \[kg\].
     pub body_kg: f64,
-    /// Body yaw inertia [kg·m²].
+    /// Body yaw inertia \[kg·m²\].
     pub body_yaw_inertia_kgm2: f64,
-    /// Bogie frame mass [kg].
+    /// Bogie frame mass \[kg\].
     pub bogie_kg: f64,
-    /// Bogie frame yaw inertia [kg·m²].
+    /// Bogie frame yaw inertia \[kg·m²\].
     pub bogie_yaw_inertia_kgm2: f64,
-    /// Wheelset mass [kg].
+    /// Wheelset mass \[kg\].
     pub wheelset_kg: f64,
-    /// Wheelset yaw inertia [kg·m²].
+    /// Wheelset yaw inertia \[kg·m²\].
     pub wheelset_yaw_inertia_kgm2: f64,
 }
 
@@ -80,15 +80,15 @@ pub struct MassParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PrimaryParams {
-    /// Lateral stiffness, whole wheelset [N/m].
+    /// Lateral stiffness, whole wheelset \[N/m\].
     pub lateral_stiffness_n_per_m: f64,
-    /// Lateral damping, whole wheelset [N·s/m].
+    /// Lateral damping, whole wheelset \[N·s/m\].
     pub lateral_damping_ns_per_m: f64,
-    /// Longitudinal stiffness per axlebox [N/m]; yaw stiffness 2·k·b².
+    /// Longitudinal stiffness per axlebox \[N/m\]; yaw stiffness 2·k·b².
     pub longitudinal_stiffness_n_per_m: f64,
-    /// Longitudinal damping per axlebox [N·s/m]; yaw damping 2·c·b².
+    /// Longitudinal damping per axlebox \[N·s/m\]; yaw damping 2·c·b².
     pub longitudinal_damping_ns_per_m: f64,
-    /// Lateral semi-spacing of the axlebox springs b [m].
+    /// Lateral semi-spacing of the axlebox springs b \[m\].
     pub axlebox_semi_spacing_m: f64,
 }
 
@@ -96,13 +96,13 @@ pub struct PrimaryParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SecondaryParams {
-    /// Lateral stiffness [N/m].
+    /// Lateral stiffness \[N/m\].
     pub lateral_stiffness_n_per_m: f64,
-    /// Lateral damping [N·s/m].
+    /// Lateral damping \[N·s/m\].
     pub lateral_damping_ns_per_m: f64,
-    /// Yaw stiffness [N·m/rad].
+    /// Yaw stiffness \[N·m/rad\].
     pub yaw_stiffness_nm_per_rad: f64,
-    /// Yaw damping (yaw dampers) [N·m·s/rad].
+    /// Yaw damping (yaw dampers) \[N·m·s/rad\].
     pub yaw_damping_nms_per_rad: f64,
 }
 
@@ -110,21 +110,21 @@ pub struct SecondaryParams {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactParams {
-    /// Young's modulus E [Pa], (0, 1e12].
+    /// Young's modulus E \[Pa\], (0, 1e12].
     pub youngs_modulus_pa: f64,
-    /// Shear modulus G [Pa], (0, 1e12].
+    /// Shear modulus G \[Pa\], (0, 1e12].
     pub shear_modulus_pa: f64,
-    /// Poisson's ratio ν [-], (0, 0.5).
+    /// Poisson's ratio ν \[-\], (0, 0.5).
     pub poisson_ratio: f64,
-    /// Rail head crown radius [m], (0, 100].
+    /// Rail head crown radius \[m\], (0, 100].
     pub rail_profile_radius_m: f64,
-    /// Wheel tread transverse radius [m]; omit for a conical tread; negative if concave.
+    /// Wheel tread transverse radius \[m\]; omit for a conical tread; negative if concave.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wheel_profile_radius_m: Option<f64>,
-    /// Contact semi-axes [a, b] [m]; when given, Hertz is not used.
+    /// Contact semi-axes [a, b] \[m\]; when given, Hertz is not used.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub semi_axes_m: Option<[f64; 2]>,
-    /// Gravitational lateral stiffness per wheelset [N/m], [0, 1e8]; default W·λ/l with W
+    /// Gravitational lateral stiffness per wheelset \[N/m\], [0, 1e8]; default W·λ/l with W
     /// the static axle load.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravitational_stiffness_n_per_m: Option<f64>,
@@ -136,9 +136,9 @@ pub struct ContactParams {
 #[serde(deny_unknown_fields)]
 pub struct FlangeParams {
     /// Flangeway clearance: lateral displacement relative to the track at which the
-    /// flange touches [m], (0, 0.05].
+    /// flange touches \[m\], (0, 0.05].
     pub clearance_m: f64,
-    /// Lateral stiffness once in flange contact [N/m], [0, 1e9] (0 disables it).
+    /// Lateral stiffness once in flange contact \[N/m\], [0, 1e9] (0 disables it).
     pub stiffness_n_per_m: f64,
 }
 
@@ -352,13 +352,13 @@ impl VehicleParams {
         Ok(())
     }
 
-    /// Total vehicle mass [kg].
+    /// Total vehicle mass \[kg\].
     pub fn total_mass_kg(&self) -> f64 {
         let m = &self.mass;
         m.body_kg + 2.0 * m.bogie_kg + 4.0 * m.wheelset_kg
     }
 
-    /// Static load on one wheel [N] (total weight over eight wheels; g = 9.81 m/s²).
+    /// Static load on one wheel \[N\] (total weight over eight wheels; g = 9.81 m/s²).
     pub fn wheel_load_n(&self) -> f64 {
         self.total_mass_kg() * crate::GRAVITY_MPS2 / 8.0
     }

@@ -50,10 +50,10 @@ use serde::{Deserialize, Serialize};
 
 pub use crate::sensors::SensorSpec;
 
-/// Lowest accepted speed [m/s]: the creepage terms scale with 1/V and the filter model
+/// Lowest accepted speed \[m/s\]: the creepage terms scale with 1/V and the filter model
 /// with it; below this the plan-view creep model is not meaningful (and stiff).
 pub const MIN_SPEED_MPS: f64 = 2.0;
-/// Highest accepted speed [m/s] (360 km/h; the Mk3's own limit is 56 m/s).
+/// Highest accepted speed \[m/s\] (360 km/h; the Mk3's own limit is 56 m/s).
 pub const MAX_SPEED_MPS: f64 = 100.0;
 
 /// A scenario as written in TOML.
@@ -63,16 +63,16 @@ pub struct ScenarioFile {
     /// Vehicle TOML path (resolved by the caller); default the bundled Mk3.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle_file: Option<String>,
-    /// Recorded duration [s].
+    /// Recorded duration \[s\].
     #[serde(default = "default_duration")]
     pub duration_s: f64,
-    /// Output sample rate [Hz].
+    /// Output sample rate \[Hz\].
     #[serde(default = "default_rate")]
     pub sample_rate_hz: f64,
     /// Seed of every random choice.
     #[serde(default = "default_seed")]
     pub seed: u64,
-    /// Run-in before t = 0 [s], simulated but not recorded.
+    /// Run-in before t = 0 \[s\], simulated but not recorded.
     #[serde(default = "default_settle")]
     pub settle_s: f64,
     /// Speed.
@@ -168,7 +168,7 @@ impl Default for ScenarioFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpeedFile {
-    /// Constant speed [m/s].
+    /// Constant speed \[m/s\].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub constant_mps: Option<f64>,
     /// (time_s, speed_mps) points, linear between, held after the last.
@@ -189,9 +189,9 @@ impl Default for SpeedFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Patch {
-    /// Start distance [m] (from the leading wheelset's position at t = 0).
+    /// Start distance \[m\] (from the leading wheelset's position at t = 0).
     pub start_m: f64,
-    /// End distance [m].
+    /// End distance \[m\].
     pub end_m: f64,
     /// Condition name.
     pub condition: String,
@@ -207,7 +207,7 @@ pub struct AdhesionFile {
     /// Patches; a later patch overrides an earlier one where they overlap.
     #[serde(default)]
     pub patches: Vec<Patch>,
-    /// Step time [s] of the paper's step test.
+    /// Step time \[s\] of the paper's step test.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step_at_s: Option<f64>,
     /// Condition after the step.
@@ -241,7 +241,7 @@ pub struct IrregularityFile {
     /// ERRI B176 level.
     #[serde(default = "default_level")]
     pub level: IrregularityLevel,
-    /// Scale factor [-].
+    /// Scale factor \[-\].
     #[serde(default = "default_scale")]
     pub scale: f64,
     /// Seed of the realisation (default: the scenario seed).
@@ -287,14 +287,14 @@ impl ScenarioFile {
 /// Speed over time.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpeedProfile {
-    /// Constant speed [m/s].
+    /// Constant speed \[m/s\].
     Constant(f64),
     /// Piecewise-linear (time_s, speed_mps), starting at t = 0, held after the last point;
     /// `cum_m` is the distance at each point.
     Linear {
         /// Points.
         points: Vec<(f64, f64)>,
-        /// Distance travelled at each point [m].
+        /// Distance travelled at each point \[m\].
         cum_m: Vec<f64>,
     },
 }
@@ -348,7 +348,7 @@ impl SpeedProfile {
         })
     }
 
-    /// Speed at time `t` [s] (t < 0: the initial speed).
+    /// Speed at time `t` \[s\] (t < 0: the initial speed).
     #[inline]
     pub fn speed(&self, t: f64) -> f64 {
         match self {
@@ -367,7 +367,7 @@ impl SpeedProfile {
         }
     }
 
-    /// Distance travelled since t = 0 [m] (negative before 0, at the initial speed).
+    /// Distance travelled since t = 0 \[m\] (negative before 0, at the initial speed).
     #[inline]
     pub fn distance(&self, t: f64) -> f64 {
         match self {
@@ -383,7 +383,7 @@ impl SpeedProfile {
         }
     }
 
-    /// Longitudinal acceleration dV/dt at time `t` [m/s²] (the slope of the segment that
+    /// Longitudinal acceleration dV/dt at time `t` \[m/s²\] (the slope of the segment that
     /// starts at or before `t`; zero before the first and after the last point).
     #[inline]
     pub fn acceleration(&self, t: f64) -> f64 {
@@ -399,7 +399,7 @@ impl SpeedProfile {
         }
     }
 
-    /// Smallest and largest speed [m/s].
+    /// Smallest and largest speed \[m/s\].
     pub fn range(&self) -> (f64, f64) {
         match self {
             Self::Constant(v) => (*v, *v),
@@ -470,11 +470,11 @@ pub struct Scenario {
     pub vehicle: VehicleParams,
     /// Conditions known to the run (presets and user ones).
     pub conditions: AdhesionSet,
-    /// Recorded duration [s].
+    /// Recorded duration \[s\].
     pub duration_s: f64,
-    /// Sample rate [Hz].
+    /// Sample rate \[Hz\].
     pub sample_rate_hz: f64,
-    /// Run-in [s].
+    /// Run-in \[s\].
     pub settle_s: f64,
     /// Seed.
     pub seed: u64,

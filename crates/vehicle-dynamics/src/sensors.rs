@@ -316,13 +316,13 @@ impl SensorPreset {
 pub struct ClassErrors {
     /// Offsets are drawn uniformly in ±this \[U\].
     pub offset_range: f64,
-    /// Scale-factor errors are drawn uniformly in ±this [-].
+    /// Scale-factor errors are drawn uniformly in ±this \[-\].
     pub scale_factor_range: f64,
     /// Each of the two misalignment angles is drawn uniformly in ±this \[rad\].
     pub misalignment_range_rad: f64,
     /// Noise density, one-sided \[U/√Hz\]; adds ND·√(f_s/2) in quadrature.
     pub noise_density: f64,
-    /// Factor on the scenario's white noise [-].
+    /// Factor on the scenario's white noise \[-\].
     pub noise_scale: f64,
     /// Random-walk density K \[U/√s\].
     pub random_walk: f64,
@@ -366,7 +366,7 @@ pub struct SiteVibration {
     pub pitch_rate_rms_radps: f64,
     /// Centre frequency of the band \[Hz\].
     pub centre_hz: f64,
-    /// Damping ratio of the band's resonator [-].
+    /// Damping ratio of the band's resonator \[-\].
     pub damping: f64,
 }
 
@@ -401,7 +401,7 @@ pub const VIBRATION: [SiteVibration; 3] = [
 pub struct SensorError {
     /// Constant offset o \[U\].
     pub offset: f64,
-    /// Scale-factor error s [-]: the sense axis reads (1 + s)·u.
+    /// Scale-factor error s \[-\]: the sense axis reads (1 + s)·u.
     pub scale_factor_error: f64,
     /// Misalignment towards the two cross axes \[rad\]: accelerometer [longitudinal,
     /// vertical], gyro [roll, pitch].
@@ -929,7 +929,7 @@ pub struct SensorSpec {
     /// Constant gyro bias common to all gyros \[rad/s\], [-1, 1].
     #[serde(default)]
     pub gyro_bias_radps: f64,
-    /// Factor on the cross-axis vibration [-], [0, 10].
+    /// Factor on the cross-axis vibration \[-\], [0, 10].
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub vibration_scale: f64,
     /// Overrides of the preset's accelerometer values.

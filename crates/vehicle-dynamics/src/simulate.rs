@@ -34,55 +34,55 @@ use std::ops::ControlFlow;
 
 /// Largest λ_max·h accepted when choosing the step.
 pub const STEP_RATE_PRODUCT: f64 = 0.8;
-/// Extra track length before the trailing wheelset's start and after the run [m].
+/// Extra track length before the trailing wheelset's start and after the run \[m\].
 const TRACK_MARGIN_M: f64 = 20.0;
 
 /// Sensor readings of the default layout.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SensorReadings {
-    /// Wheelset lateral accelerations [m/s²].
+    /// Wheelset lateral accelerations \[m/s²\].
     pub ws_acc_lat_mps2: [f64; N_WHEELSETS],
-    /// Wheelset yaw rates [rad/s].
+    /// Wheelset yaw rates \[rad/s\].
     pub ws_yaw_rate_radps: [f64; N_WHEELSETS],
-    /// Bogie lateral accelerations [m/s²].
+    /// Bogie lateral accelerations \[m/s²\].
     pub bogie_acc_lat_mps2: [f64; 2],
-    /// Bogie yaw rates [rad/s].
+    /// Bogie yaw rates \[rad/s\].
     pub bogie_yaw_rate_radps: [f64; 2],
-    /// Body lateral acceleration [m/s²].
+    /// Body lateral acceleration \[m/s²\].
     pub body_acc_lat_mps2: f64,
-    /// Body yaw rate [rad/s].
+    /// Body yaw rate \[rad/s\].
     pub body_yaw_rate_radps: f64,
 }
 
 /// The truth behind one sample (for scoring; never used by the estimator).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Truth {
-    /// Combined wheel/rail lateral force per wheelset (creep + gravitational + flange) [N].
+    /// Combined wheel/rail lateral force per wheelset (creep + gravitational + flange) \[N\].
     pub force_lat_n: [f64; N_WHEELSETS],
-    /// Wheel/rail yaw torque per wheelset [N·m].
+    /// Wheel/rail yaw torque per wheelset \[N·m\].
     pub torque_yaw_nm: [f64; N_WHEELSETS],
-    /// Lateral creep force alone per wheelset (no gravitational or flange term) [N].
+    /// Lateral creep force alone per wheelset (no gravitational or flange term) \[N\].
     pub creep_force_lat_n: [f64; N_WHEELSETS],
-    /// Flange force per wheelset (0 when not in flange contact) [N].
+    /// Flange force per wheelset (0 when not in flange contact) \[N\].
     pub flange_force_n: [f64; N_WHEELSETS],
     /// Index (into the scenario's condition names) of the condition under each wheelset.
     pub adhesion: [usize; N_WHEELSETS],
-    /// Track alignment at each wheelset [m].
+    /// Track alignment at each wheelset \[m\].
     pub irregularity_m: [f64; N_WHEELSETS],
-    /// Wheelset lateral displacement [m].
+    /// Wheelset lateral displacement \[m\].
     pub lat_m: [f64; N_WHEELSETS],
-    /// Wheelset yaw [rad].
+    /// Wheelset yaw \[rad\].
     pub yaw_rad: [f64; N_WHEELSETS],
-    /// Wheelset lateral velocity [m/s].
+    /// Wheelset lateral velocity \[m/s\].
     pub lat_vel_mps: [f64; N_WHEELSETS],
-    /// Wheelset yaw rate (noise-free) [rad/s].
+    /// Wheelset yaw rate (noise-free) \[rad/s\].
     pub yaw_rate_radps: [f64; N_WHEELSETS],
     /// Slowly varying additive error of every sensor (offset + bias random walk + bias
     /// instability + drift), for scoring bias estimates (not written to the CSV).
     pub sensor_bias: SensorBias,
-    /// Track curvature at each wheelset [1/m] (+ left; 0 on straight track).
+    /// Track curvature at each wheelset \[1/m\] (+ left; 0 on straight track).
     pub curvature_1pm: [f64; N_WHEELSETS],
-    /// Track cant at each wheelset [rad] (+ right rail high; 0 on level track).
+    /// Track cant at each wheelset \[rad\] (+ right rail high; 0 on level track).
     pub cant_rad: [f64; N_WHEELSETS],
 }
 
@@ -91,14 +91,14 @@ pub struct Truth {
 /// rate into a gyro's cross axis) and for scoring; never used by the estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SiteTrack {
-    /// Curvature κ [1/m].
+    /// Curvature κ \[1/m\].
     pub curvature_1pm: [f64; N_SITES],
-    /// Cant φ [rad].
+    /// Cant φ \[rad\].
     pub cant_rad: [f64; N_SITES],
-    /// Cant rate dφ/dt = V·dφ/ds [rad/s]: the roll rate of the track plane at the site
+    /// Cant rate dφ/dt = V·dφ/ds \[rad/s\]: the roll rate of the track plane at the site
     /// (the body's own roll on its suspension is not modelled).
     pub cant_rate_radps: [f64; N_SITES],
-    /// Yaw rate of the track tangent V·κ [rad/s] (the absolute yaw rate of a body that
+    /// Yaw rate of the track tangent V·κ \[rad/s\] (the absolute yaw rate of a body that
     /// follows the track exactly).
     pub track_yaw_rate_radps: [f64; N_SITES],
 }
@@ -106,11 +106,11 @@ pub struct SiteTrack {
 /// One output sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sample {
-    /// Time [s].
+    /// Time \[s\].
     pub time_s: f64,
-    /// Distance travelled by the leading wheelset [m].
+    /// Distance travelled by the leading wheelset \[m\].
     pub distance_m: f64,
-    /// Speed [m/s].
+    /// Speed \[m/s\].
     pub speed_mps: f64,
     /// Sensor readings.
     pub sensors: SensorReadings,
@@ -121,7 +121,7 @@ pub struct Sample {
 }
 
 impl Sample {
-    /// Cant rate dφ/dt [rad/s] at site `site` (0–3 wheelsets, 4–5 bogies, 6 body; see
+    /// Cant rate dφ/dt \[rad/s\] at site `site` (0–3 wheelsets, 4–5 bogies, 6 body; see
     /// [`crate::SITE_NAMES`]).
     pub fn cant_rate_radps(&self, site: usize) -> f64 {
         self.track.cant_rate_radps[site]
@@ -133,7 +133,7 @@ impl Sample {
 pub struct SimulationSummary {
     /// Samples written.
     pub samples: usize,
-    /// Integration step [s].
+    /// Integration step \[s\].
     pub step_s: f64,
     /// Steps per sample.
     pub steps_per_sample: usize,
@@ -143,7 +143,7 @@ pub struct SimulationSummary {
     pub flange_samples: [usize; N_WHEELSETS],
     /// First (time_s, distance_m) of flange contact, per wheelset.
     pub first_flange_contact: [Option<(f64, f64)>; N_WHEELSETS],
-    /// Largest |y − d| per wheelset [m].
+    /// Largest |y − d| per wheelset \[m\].
     pub max_lateral_relative_m: [f64; N_WHEELSETS],
 }
 
@@ -232,7 +232,7 @@ impl<'a> Simulation<'a> {
     pub fn track(&self) -> &TrackProfile {
         &self.track
     }
-    /// Integration step [s].
+    /// Integration step \[s\].
     pub fn step_s(&self) -> f64 {
         self.step_s
     }
@@ -472,7 +472,7 @@ fn add_track_to_sensors(sample: &mut Sample, tr: &[TrackPoint; N_SITES], v: f64)
     };
 }
 
-/// Names of the sensor columns, in [`Sample::sensor_values`] order.
+/// Names of the sensor columns, in [`SensorReadings::values`] order.
 pub fn sensor_column_names() -> Vec<String> {
     let mut v = Vec::new();
     for i in 1..=4 {

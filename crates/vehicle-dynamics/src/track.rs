@@ -31,37 +31,37 @@
 use crate::error::VehicleError;
 use serde::{Deserialize, Serialize};
 
-/// Distance between rail-head centres over which cant is measured, standard gauge [m]
+/// Distance between rail-head centres over which cant is measured, standard gauge \[m\]
 /// (NR/L2/TRK/2049 Track Design Handbook B.1.1: 1500 mm).
 pub const CANT_BASE_M: f64 = 1.5;
-/// Smallest accepted curve radius [m] (project choice, see the module table).
+/// Smallest accepted curve radius \[m\] (project choice, see the module table).
 pub const MIN_RADIUS_M: f64 = 150.0;
-/// Largest accepted cant [mm] (NR/L2/TRK/2049: 180 mm maximum applied cant).
+/// Largest accepted cant \[mm\] (NR/L2/TRK/2049: 180 mm maximum applied cant).
 pub const MAX_CANT_MM: f64 = 180.0;
-/// Largest accepted geometry table [rows]: 10⁶ rows is 1000 km at 1 m spacing.
+/// Largest accepted geometry table \[rows\]: 10⁶ rows is 1000 km at 1 m spacing.
 pub const MAX_GEOMETRY_POINTS: usize = 1_000_000;
 
-/// Largest accepted |κ| [1/m].
+/// Largest accepted |κ| \[1/m\].
 pub const fn max_curvature_1pm() -> f64 {
     1.0 / MIN_RADIUS_M
 }
 
-/// Largest accepted |φ| [rad] = asin(0.180/1.5).
+/// Largest accepted |φ| \[rad\] = asin(0.180/1.5).
 pub fn max_cant_rad() -> f64 {
     (MAX_CANT_MM * 1e-3 / CANT_BASE_M).asin()
 }
 
-/// Cant angle [rad] of a cant of `mm` millimetres over [`CANT_BASE_M`] (unchecked).
+/// Cant angle \[rad\] of a cant of `mm` millimetres over [`CANT_BASE_M`] (unchecked).
 pub fn cant_rad_from_mm(mm: f64) -> f64 {
     (mm * 1e-3 / CANT_BASE_M).asin()
 }
 
-/// Cant [mm] over [`CANT_BASE_M`] of a cant angle [rad].
+/// Cant \[mm\] over [`CANT_BASE_M`] of a cant angle \[rad\].
 pub fn cant_mm_from_rad(rad: f64) -> f64 {
     rad.sin() * CANT_BASE_M * 1e3
 }
 
-/// Equilibrium (balance) cant angle [rad] for speed `v` [m/s] on curvature `kappa` [1/m]:
+/// Equilibrium (balance) cant angle \[rad\] for speed `v` \[m/s\] on curvature `kappa` \[1/m\]:
 /// the angle at which the lateral specific force in the canted plane, V²κ·cos φ − g·sin φ,
 /// vanishes: tan φ = V²κ/g.
 pub fn balance_cant_rad(v_mps: f64, kappa_1pm: f64) -> f64 {
@@ -71,17 +71,17 @@ pub fn balance_cant_rad(v_mps: f64, kappa_1pm: f64) -> f64 {
 /// The track at one distance.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TrackPoint {
-    /// Curvature κ [1/m] (+ left).
+    /// Curvature κ \[1/m\] (+ left).
     pub curvature_1pm: f64,
-    /// dκ/ds [1/m²].
+    /// dκ/ds \[1/m²\].
     pub curvature_slope_1pm2: f64,
-    /// Cant φ [rad] (+ right rail high).
+    /// Cant φ \[rad\] (+ right rail high).
     pub cant_rad: f64,
-    /// dφ/ds [rad/m].
+    /// dφ/ds \[rad/m\].
     pub cant_slope_radpm: f64,
-    /// Track heading θ = ∫κ ds from the first knot [rad] (only differences are used).
+    /// Track heading θ = ∫κ ds from the first knot \[rad\] (only differences are used).
     pub heading_rad: f64,
-    /// Lateral position of the centreline Y = ∫θ ds from the first knot [m] (small
+    /// Lateral position of the centreline Y = ∫θ ds from the first knot \[m\] (small
     /// angles; only differences are used).
     pub lateral_m: f64,
 }
@@ -100,24 +100,24 @@ pub struct TrackPoint {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CurveSpec {
-    /// Start of the entry transition [m].
+    /// Start of the entry transition \[m\].
     pub start_m: f64,
-    /// Entry transition length [m].
+    /// Entry transition length \[m\].
     pub transition_m: f64,
-    /// Exit transition length [m] (default: `transition_m`).
+    /// Exit transition length \[m\] (default: `transition_m`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub exit_transition_m: Option<f64>,
-    /// Length of the constant-radius part [m].
+    /// Length of the constant-radius part \[m\].
     pub length_m: f64,
-    /// Radius [m], + left-hand, − right-hand.
+    /// Radius \[m\], + left-hand, − right-hand.
     pub radius_m: f64,
-    /// Cant [mm] over 1500 mm.
+    /// Cant \[mm\] over 1500 mm.
     #[serde(default)]
     pub cant_mm: f64,
 }
 
 impl CurveSpec {
-    /// Where the exit transition ends [m].
+    /// Where the exit transition ends \[m\].
     pub fn end_m(&self) -> f64 {
         self.start_m
             + self.transition_m
@@ -302,15 +302,15 @@ impl TrackGeometry {
         }
     }
 
-    /// Knot distances [m].
+    /// Knot distances \[m\].
     pub fn distances_m(&self) -> &[f64] {
         &self.s_m
     }
-    /// Curvature at the knots [1/m].
+    /// Curvature at the knots \[1/m\].
     pub fn curvatures_1pm(&self) -> &[f64] {
         &self.kappa
     }
-    /// Cant at the knots [rad].
+    /// Cant at the knots \[rad\].
     pub fn cants_rad(&self) -> &[f64] {
         &self.phi
     }
@@ -484,15 +484,15 @@ mod tests {
 /// | hand | – | left or right with equal probability |
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RouteLimits {
-    /// Smallest radius [m].
+    /// Smallest radius \[m\].
     pub min_radius_m: f64,
-    /// Largest radius [m].
+    /// Largest radius \[m\].
     pub max_radius_m: f64,
-    /// Largest cant [mm].
+    /// Largest cant \[mm\].
     pub max_cant_mm: f64,
-    /// Largest cant deficiency [mm].
+    /// Largest cant deficiency \[mm\].
     pub max_deficiency_mm: f64,
-    /// Largest rate of change of cant and of cant deficiency [mm/s].
+    /// Largest rate of change of cant and of cant deficiency \[mm/s\].
     pub max_rate_mm_per_s: f64,
 }
 
@@ -508,7 +508,7 @@ impl Default for RouteLimits {
     }
 }
 
-/// Equilibrium (balance) cant [mm] at speed `v_mps` on radius `radius_m`: the cant for
+/// Equilibrium (balance) cant \[mm\] at speed `v_mps` on radius `radius_m`: the cant for
 /// which the resultant of gravity and the centripetal acceleration is normal to the
 /// track plane, `h = S·V²/(g·R)` (small angles; = 11.82·V²/R with V in km/h).
 #[must_use]
