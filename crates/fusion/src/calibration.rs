@@ -159,11 +159,11 @@ pub struct Calibration {
     pub classes: Vec<String>,
     /// Classes that raise the low-adhesion alarm.
     pub low_classes: Vec<String>,
-    /// Settling time the classifier needs before its output means anything [s].
+    /// Settling time the classifier needs before its output means anything \[s\].
     pub settle_s: f64,
     /// Indicator parameters.
     pub indicators: IndicatorParams,
-    /// Calibration speeds [m/s], ascending.
+    /// Calibration speeds \[m/s\], ascending.
     pub speeds_mps: Vec<f64>,
     /// Noise floor of the estimated-torque wavelet variance (`wavelet_var` on a perfectly
     /// smooth track: sensor noise through the estimator), `log10 (N·m)²`, one per
@@ -587,7 +587,7 @@ impl Calibration {
 pub struct TrainingSample {
     /// True class index.
     pub class: usize,
-    /// Speed [m/s] (one of the calibration speeds).
+    /// Speed \[m/s\] (one of the calibration speeds).
     pub speed_mps: f64,
     /// Indicators at this sample.
     pub indicators: Indicators,
@@ -614,7 +614,7 @@ pub struct FitSettings {
     pub low_classes: Vec<String>,
     /// Indicator parameters the samples were computed with.
     pub indicators: IndicatorParams,
-    /// Settling time [s].
+    /// Settling time \[s\].
     pub settle_s: f64,
     /// Free-text provenance written into the file.
     pub provenance: String,

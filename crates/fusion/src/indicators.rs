@@ -53,17 +53,17 @@ pub const N_WHEELSETS: usize = 4;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IndicatorParams {
-    /// Track wavelength the wavelet band is centred on [m].
+    /// Track wavelength the wavelet band is centred on \[m\].
     pub band_wavelength_m: f64,
-    /// Trailing variance window [s].
+    /// Trailing variance window \[s\].
     pub window_s: f64,
     /// Kernel truncation `B` in wavelet units.
     pub support_half_width: f64,
-    /// Speeds at which kernels are built [m/s].
+    /// Speeds at which kernels are built \[m/s\].
     pub design_speeds_mps: Vec<f64>,
-    /// AR regression window [s].
+    /// AR regression window \[s\].
     pub ar_window_s: f64,
-    /// Averaging window of the AR eigenvalue [s].
+    /// Averaging window of the AR eigenvalue \[s\].
     pub ar_average_s: f64,
 }
 
@@ -136,7 +136,7 @@ pub struct Indicators {
     pub excitation: f64,
     /// `wavelet_var − excitation`.
     pub normalised: f64,
-    /// AR(2) dominant eigenvalue real part [1/s].
+    /// AR(2) dominant eigenvalue real part \[1/s\].
     pub regressor: f64,
     /// `log10` torque per unit alignment (NaN without track data).
     pub track_gain: f64,
