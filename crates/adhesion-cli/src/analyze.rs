@@ -10,8 +10,9 @@
 //! `docs/cli-analyze.md`.
 
 use crate::args::{float_above, float_in};
-use crate::output::{Output, OutputTarget};
-use crate::table::{ColumnReader, Columns, uniform_interval};
+use adhesion::io::{Output, OutputTarget};
+use adhesion::input::uniform_interval;
+use adhesion::io::{ColumnReader, Columns};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use postproc::PostprocError;
@@ -532,7 +533,7 @@ impl Table {
 
     /// The uniform sample interval of column `i` (the time column), s.
     fn interval(&self, i: usize) -> Result<f64> {
-        uniform_interval(&self.source, &self.cols.data[i], &self.cols.lines)
+        Ok(uniform_interval(&self.source, &self.cols.data[i], &self.cols.lines)?)
     }
 
     /// "line L, time_s = T s" of sample `k`, for messages.
@@ -626,7 +627,7 @@ fn write_columns(target: &OutputTarget, header: &[String], cols: &[&[f64]]) -> R
         }
         w.flush()?;
     }
-    out.commit()
+    Ok(out.commit()?)
 }
 
 /// Writes `v` into `buf` (cleared first) as the shortest text that reads back as the same
@@ -1280,7 +1281,7 @@ fn print_stdout(text: &str) -> Result<()> {
     let mut out = Output::open(&OutputTarget::Stdout)?;
     out.write_all(text.as_bytes())
         .context("cannot write standard output")?;
-    out.commit()
+    Ok(out.commit()?)
 }
 
 // ---------------------------------------------------------------------------------------

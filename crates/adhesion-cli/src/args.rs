@@ -16,6 +16,74 @@ pub fn parse_preset(s: &str) -> Result<SensorPreset, String> {
     SensorPreset::from_name(s).ok_or_else(|| format!("'{s}': use ideal, mems or tactical"))
 }
 
+/// A route by name (`straight`, `curved`).
+pub fn parse_route(s: &str) -> Result<adhesion::scenarios::Route, String> {
+    adhesion::scenarios::Route::from_name(s)
+}
+
+/// Seeds of a sweep.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SeedList(pub Vec<u64>);
+
+/// Seeds: a list (1,2,5) or an inclusive range (1..8).
+pub fn parse_seeds(s: &str) -> Result<SeedList, String> {
+    if let Some((a, b)) = s.split_once("..") {
+        let a: u64 = a
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': range start is not an integer"))?;
+        let b: u64 = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': range end is not an integer"))?;
+        if b < a || b - a >= 100_000 {
+            return Err(format!("'{s}': need start ≤ end and at most 100000 seeds"));
+        }
+        return Ok(SeedList((a..=b).collect()));
+    }
+    s.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("'{x}' is not a seed (non-negative integer)"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(SeedList)
+}
+
+/// A shard K/N (1-based).
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 2/8"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': K is not an integer"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': N is not an integer"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("'{s}': need 1 ≤ K ≤ N"));
+    }
+    Ok((k, n))
+}
+
+/// Options of the classification chain (flattened into `classify`, `run`, `sweep`).
+#[derive(Debug, Args, Clone, Default)]
+pub struct ClassifyOptions {
+    /// Calibration TOML (thresholds, membership functions, rule weights) from
+    /// `adhesion-cli calibrate`; default the bundled Mk3 calibration
+    /// (fixtures/calibration/mk3.toml).
+    #[arg(long)]
+    pub calibration: Option<PathBuf>,
+    /// Leave the multiple-model tracker (IMM and bank, one linearised vehicle model per
+    /// condition) out of the fusion: indicators only (cheaper; see docs/classify.md).
+    #[arg(long)]
+    pub no_imm: bool,
+}
+
 /// On-board detection of low wheel/rail adhesion: simulate, estimate, classify.
 #[derive(Debug, Parser)]
 #[command(name = "adhesion-cli", version, about, long_about = None)]
@@ -43,7 +111,7 @@ pub enum Command {
     /// vehicle and tool version, from which the run can be repeated exactly
     /// (`--scenario FILE.scenario.toml`).
     #[command(allow_negative_numbers = true)]
-    Simulate(crate::simulate::SimulateArgs),
+    Simulate(crate::scenario_args::SimulateArgs),
 
     /// Estimate the wheel/rail lateral forces and yaw torques from a sensor CSV
     /// (Kalman–Bucy filter with static gains), row by row.

@@ -1,24 +1,18 @@
 //! `adhesion-cli calibrate`: run a training sweep of constant-adhesion cases (conditions ×
-//! speeds × irregularity scales × seeds) through the estimator and the indicators, fit the
+//! speeds × irregularity scales × seeds) through the one chain (`adhesion::train`), fit the
 //! per-speed class centres, membership widths and rule weights, and save the calibration
 //! TOML that `classify`, `run` and `sweep` read.
 //!
 //! The training seeds must differ from the seeds used to evaluate (the bundled
-//! calibration uses seeds 101–103; the evaluation in docs/classify.md uses 1–…).
+//! calibration uses seeds 101–102; the evaluation in docs/classify.md uses 1–…).
 
-use crate::estimate::SharedGains;
-use crate::output::{Output, OutputTarget};
-use crate::sweep::{SeedList, parse_seeds};
-use anyhow::{Context, Result, bail};
+use crate::args::SeedList;
+use adhesion::io::{Output, OutputTarget};
+use adhesion::train::CalibrationPlan;
+use anyhow::{Context, Result};
 use clap::Args;
-use fusion::calibration::{FitSettings, Method, TrainingSample};
-use fusion::indicators::{IndicatorBank, IndicatorParams};
-use fusion::{Calibration, ModeModels, ModeTracker};
-use rayon::prelude::*;
+use fusion::indicators::IndicatorParams;
 use std::io::Write as _;
-use std::ops::ControlFlow;
-use std::sync::Arc;
-use vehicle_dynamics::{ScenarioFile, Simulation};
 
 /// Arguments of `calibrate`.
 #[derive(Debug, Args)]
@@ -44,7 +38,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_delimiter = ',', default_value = "ideal", value_parser = crate::args::parse_preset)]
     pub sensor_presets: Vec<vehicle_dynamics::SensorPreset>,
     /// Training seeds: a list or an inclusive range (keep them apart from evaluation seeds).
-    #[arg(long, default_value = "101..102", value_parser = parse_seeds)]
+    #[arg(long, default_value = "101..102", value_parser = crate::args::parse_seeds)]
     pub seeds: SeedList,
     /// Duration of each training run [s].
     #[arg(long, default_value = "40", value_parser = crate::args::float_above(5.0, 3600.0, "s"))]
@@ -89,231 +83,37 @@ pub struct CalibrateArgs {
     pub quiet: bool,
 }
 
-struct TrainingCase {
-    level: vehicle_dynamics::IrregularityLevel,
-    preset: vehicle_dynamics::SensorPreset,
-    class: usize,
-    speed: f64,
-    scale: f64,
-    seed: u64,
-}
-
-fn run_case(
-    case: &TrainingCase,
-    a: &CalibrateArgs,
-    gains: &SharedGains,
-    params: &IndicatorParams,
-    modes: Option<&Arc<ModeModels>>,
-) -> Result<Vec<TrainingSample>> {
-    let mut tracker = modes.map(|m| ModeTracker::from_models(m.clone()));
-    let mut f = ScenarioFile {
-        duration_s: a.duration,
-        seed: case.seed,
-        ..ScenarioFile::default()
-    };
-    f.speed.constant_mps = Some(case.speed);
-    f.adhesion.default = a.conditions[case.class].clone();
-    f.irregularity.scale = case.scale;
-    f.irregularity.level = case.level;
-    f.sensors.preset = case.preset;
-    let resolved = crate::simulate::resolve_file(f)?;
-    let sc = &resolved.scenario;
-    let dt = 1.0 / sc.sample_rate_hz;
-    let sim = Simulation::new(sc).context("simulation")?;
-    let mut filter = gains.filter();
-    let mut bank = IndicatorBank::new(params, dt)?;
-    let every = ((a.every / dt).round() as u64).max(1);
-    let mut out = Vec::new();
-    let mut n = 0u64;
-    sim.run(|s| {
-        let sensors = s.sensors.values();
-        let e = filter.update(&sensors, s.speed_mps);
-        let acc: [f64; 4] = std::array::from_fn(|i| sensors[i]);
-        let gyro: [f64; 4] = std::array::from_fn(|i| sensors[4 + i]);
-        let ind = *bank.push(
-            &e.torque_yaw_nm,
-            &acc,
-            &gyro,
-            s.speed_mps,
-            Some(&s.truth.irregularity_m),
-        );
-        let mo = tracker.as_mut().map(|t| t.update(&sensors, s.speed_mps));
-        if s.time_s >= a.settle && n.is_multiple_of(every) {
-            out.push(TrainingSample {
-                class: case.class,
-                speed_mps: case.speed,
-                indicators: ind,
-                imm: mo.as_ref().map(|o| o.probabilities.clone()),
-                bank: mo.as_ref().map(|o| o.bank_mode),
-            });
-        }
-        n += 1;
-        ControlFlow::Continue(())
-    })?;
-    Ok(out)
-}
-
 /// Runs the command.
 pub fn run(a: &CalibrateArgs) -> Result<()> {
-    for c in &a.low_classes {
-        if !a.conditions.contains(c) {
-            bail!(
-                "--low-classes: '{c}' is not one of --conditions ({})",
-                a.conditions.join(", ")
-            );
-        }
-    }
-    for &v in &a.speeds {
-        if !(5.0..=60.0).contains(&v) {
-            bail!("--speeds: {v} m/s is outside the accepted range [5, 60]");
-        }
-    }
-    for &s in &a.irregularity_scales {
-        if !(0.1..=5.0).contains(&s) {
-            bail!("--irregularity-scales: {s} is outside the accepted range [0.1, 5]");
-        }
-    }
-    let params = IndicatorParams {
-        band_wavelength_m: a.band_wavelength,
-        window_s: a.window,
-        ..IndicatorParams::default()
+    let plan = CalibrationPlan {
+        conditions: a.conditions.clone(),
+        low_classes: a.low_classes.clone(),
+        speeds_mps: a.speeds.clone(),
+        irregularity_scales: a.irregularity_scales.clone(),
+        irregularity_levels: a.irregularity_levels.clone(),
+        sensor_presets: a.sensor_presets.clone(),
+        seeds: a.seeds.0.clone(),
+        duration_s: a.duration,
+        settle_s: a.settle,
+        every_s: a.every,
+        indicators: IndicatorParams {
+            band_wavelength_m: a.band_wavelength,
+            window_s: a.window,
+            ..IndicatorParams::default()
+        },
+        min_accuracy: a.min_accuracy,
+        select_rules: !a.all_methods,
+        imm: !a.no_imm,
+        fixed_prior: a.fixed_prior,
     };
-    params.check().context("indicator parameters")?;
-    let gains = SharedGains::bundled(a.fixed_prior, 1.0 / 200.0)?;
-    let modes = if a.no_imm {
-        None
-    } else {
-        Some(crate::pipeline::mode_models(
-            &a.conditions,
-            &vehicle_dynamics::Vehicle::mk3(),
-            1.0 / 200.0,
-        )?)
-    };
-    if a.sensor_presets.is_empty() || a.irregularity_levels.is_empty() {
-        bail!("--sensor-presets and --irregularity-levels need at least one value each");
-    }
-    let mut cases = Vec::new();
-    for &preset in &a.sensor_presets {
-        for &level in &a.irregularity_levels {
-            for class in 0..a.conditions.len() {
-                for &speed in &a.speeds {
-                    for &scale in &a.irregularity_scales {
-                        for &seed in &a.seeds.0 {
-                            cases.push(TrainingCase {
-                                level,
-                                preset,
-                                class,
-                                speed,
-                                scale,
-                                seed,
-                            });
-                        }
-                    }
-                }
-            }
-        }
-    }
+    plan.check()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.map_or(0, usize::from))
         .build()
         .context("thread pool")?;
     let started = std::time::Instant::now();
-    let results: Vec<Result<Vec<TrainingSample>>> = pool.install(|| {
-        cases
-            .par_iter()
-            .map(|c| run_case(c, a, &gains, &params, modes.as_ref()))
-            .collect()
-    });
-    // The estimated-torque noise floor per speed: the same chain on a perfectly smooth
-    // track (irregularity scale 0), sensor noise only.
-    let floors: Vec<Result<(f64, f64)>> = pool.install(|| {
-        a.speeds
-            .par_iter()
-            .map(|&v| {
-                let case = TrainingCase {
-                    level: a.irregularity_levels[0],
-                    preset: a.sensor_presets[0],
-                    class: 0,
-                    speed: v,
-                    scale: 0.0,
-                    seed: a.seeds.0.first().copied().unwrap_or(1),
-                };
-                let mut w: Vec<f64> = run_case(&case, a, &gains, &params, None)?
-                    .iter()
-                    .map(|s| s.indicators.wavelet_var)
-                    .filter(|x| x.is_finite())
-                    .collect();
-                if w.is_empty() {
-                    bail!("no finite wavelet variance in the noise-floor run at {v} m/s");
-                }
-                w.sort_by(f64::total_cmp);
-                Ok((v, w[w.len() / 2]))
-            })
-            .collect()
-    });
-    let noise_floor = floors.into_iter().collect::<Result<Vec<_>>>()?;
-    let mut samples = Vec::new();
-    for (c, r) in cases.iter().zip(results) {
-        let mut r = r.with_context(|| {
-            format!(
-                "training case {} at {} m/s, irregularity {} x{}, sensors {}, seed {}",
-                a.conditions[c.class],
-                c.speed,
-                c.level.name(),
-                c.scale,
-                c.preset.name(),
-                c.seed
-            )
-        })?;
-        samples.append(&mut r);
-    }
-    let provenance = format!(
-        "adhesion-cli {} calibrate: bundled Mk3, default estimator tuning, {} training runs of {} s (conditions {}; speeds {:?} m/s; irregularity levels {}; scales {:?}; sensor presets {}; seeds {:?}), samples every {} s after {} s",
-        env!("CARGO_PKG_VERSION"),
-        cases.len(),
-        a.duration,
-        a.conditions.join(", "),
-        a.speeds,
-        a.irregularity_levels
-            .iter()
-            .map(|l| l.name())
-            .collect::<Vec<_>>()
-            .join(", "),
-        a.irregularity_scales,
-        a.sensor_presets
-            .iter()
-            .map(|p| p.name())
-            .collect::<Vec<_>>()
-            .join(", "),
-        a.seeds.0,
-        a.every,
-        a.settle
-    );
-    let settings = FitSettings {
-        classes: a.conditions.clone(),
-        low_classes: a.low_classes.clone(),
-        indicators: params,
-        settle_s: a.settle,
-        provenance,
-        methods: vec![
-            Method::WaveletVar,
-            Method::Normalised,
-            Method::Regressor,
-            Method::TrackGain,
-            Method::Slip,
-        ]
-        .into_iter()
-        .chain(if a.no_imm {
-            vec![]
-        } else {
-            vec![Method::Imm, Method::Bank]
-        })
-        .collect(),
-        noise_floor,
-        min_accuracy: a.min_accuracy,
-        select_rules: !a.all_methods,
-    };
-    let cal = Calibration::fit(&samples, &settings).context("fitting the calibration")?;
+    let fit = pool.install(|| plan.fit())?;
+    let cal = &fit.calibration;
     let text = format!(
         "# Adhesion classifier calibration (see docs/classify.md for every field).\n# Written by `adhesion-cli calibrate`; regenerate rather than edit by hand.\n{}",
         cal.to_toml_string()?
@@ -324,8 +124,8 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     if !a.quiet {
         eprintln!(
             "calibrated on {} samples from {} runs in {:.1} s",
-            samples.len(),
-            cases.len(),
+            fit.samples,
+            fit.runs,
             started.elapsed().as_secs_f64()
         );
         eprintln!(

@@ -9,17 +9,15 @@
 //! Output (adhesion CSV): `time_s, distance_m, speed_mps, condition, confidence,
 //! crisp_class, <indicators>, <method>_coord …` — see docs/classify.md.
 
-use crate::args::float_in;
-use crate::estimate::Filter;
-use crate::output::{Output, OutputTarget};
-use crate::pipeline::{ClassifyOptions, Pipeline, Track, check_speed, load_calibration};
-use crate::table::ColumnReader;
-use anyhow::{Result, bail};
+use crate::args::{ClassifyOptions, float_in};
+use adhesion::chain::{Chain, Track, mode_models, remove_track_terms};
+use adhesion::input::check_speed;
+use adhesion::io::{ColumnReader, Output, OutputTarget};
+use adhesion::schema::{adhesion_header, format_adhesion_row};
+use anyhow::{Context, Result, bail};
 use clap::Args;
-use fusion::calibration::Method;
-use fusion::classifier::Classification;
-use fusion::indicators::INDICATOR_COLUMNS;
 use std::fmt::Write as _;
+use std::sync::Arc;
 use std::io::Write as _;
 use std::path::PathBuf;
 use vehicle_dynamics::sensor_column_names;
@@ -71,54 +69,6 @@ pub struct ClassifyArgs {
     pub summary_settle: f64,
 }
 
-/// The adhesion CSV header for the methods of `Method::ALL` and the classes' IMM mode
-/// probabilities (`imm_p_<class>`).
-pub fn header(classes: &[String]) -> String {
-    let mut h = vec![
-        "time_s".to_string(),
-        "distance_m".into(),
-        "speed_mps".into(),
-        "condition".into(),
-        "confidence".into(),
-        "crisp_class".into(),
-    ];
-    h.extend(INDICATOR_COLUMNS.iter().map(|s| s.to_string()));
-    h.extend(Method::ALL.iter().map(|m| format!("{}_coord", m.name())));
-    h.extend(classes.iter().map(|c| format!("imm_p_{c}")));
-    h.join(",")
-}
-
-/// Formats one adhesion CSV row (without the newline) into `line`.
-pub fn format_row(
-    line: &mut String,
-    t: f64,
-    distance_m: f64,
-    speed_mps: f64,
-    classes: &[String],
-    c: &Classification,
-) {
-    line.clear();
-    let _ = write!(
-        line,
-        "{},{},{},{},{},{}",
-        t + 0.0,
-        distance_m + 0.0,
-        speed_mps + 0.0,
-        classes[c.condition],
-        c.confidence,
-        c.crisp
-    );
-    for v in c.indicators.values() {
-        let _ = write!(line, ",{v}");
-    }
-    for v in c.coordinates {
-        let _ = write!(line, ",{v}");
-    }
-    for v in &c.mode_probabilities {
-        let _ = write!(line, ",{v}");
-    }
-}
-
 /// A row read before the sample interval is known: line, (time, speed), values,
 /// distance, alignment.
 type BufferedRow = (u64, [f64; 2], Vec<f64>, f64, Option<[f64; 4]>);
@@ -139,9 +89,11 @@ fn numbers_or_gaps(r: &ColumnReader, idx: &[usize], out: &mut [f64]) -> Result<(
 
 /// Runs the command.
 pub fn run(args: &ClassifyArgs) -> Result<()> {
-    let cal = load_calibration(&args.classify)?;
+    let cal = Arc::new(adhesion::io::load_calibration(
+        args.classify.calibration.as_deref(),
+    )?);
     let sensor_names = sensor_column_names();
-    let (src, name) = crate::table::open_source(&args.input)?;
+    let (src, name) = adhesion::io::open_source(&args.input)?;
     // Peek at the header to choose the mode: open with no wanted columns, then re-resolve.
     let mut reader = ColumnReader::from_reader(src, name.clone(), &["time_s", "speed_mps"])?;
     reader.set_empty_as_nan(true);
@@ -206,13 +158,17 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     } else {
         None
     };
-    let vehicle = crate::estimate::load_vehicle(args.vehicle.as_ref())?;
+    let vehicle = adhesion::io::load_vehicle(args.vehicle.as_deref())?;
     let track = match &args.track {
         Some(p) => {
             if dist_idx.is_none() {
                 bail!("{name}: --track needs a distance_m column in the input");
             }
-            Some(Track::load(p, &vehicle)?)
+            {
+                let p = p.display().to_string();
+                let profile = adhesion::io::read_track_profile(&p, "track profile")?;
+                Some(Track::new(profile, &vehicle))
+            }
         }
         None => None,
     };
@@ -225,7 +181,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
             if dist_idx.is_none() {
                 bail!("{name}: --track-geometry needs a distance_m column in the input");
             }
-            Some(crate::table::read_track_geometry(&p.display().to_string())?)
+            Some(adhesion::io::read_track_geometry(&p.display().to_string())?)
         }
         None => None,
     };
@@ -277,33 +233,35 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
             first[1].1[0]
         );
     }
-    let filter = if sensor_mode {
-        Filter::new(
-            args.vehicle.as_ref(),
-            args.tuning.as_ref(),
-            crate::estimate::schedule_choice(
-                args.tuning.as_ref(),
-                args.schedule.as_ref().map(Option::as_ref),
-                args.fixed_prior,
-                true,
-            ),
+    let gains = if sensor_mode {
+        crate::config::estimator_design(
+            args.vehicle.as_deref(),
+            args.tuning.as_deref(),
+            args.schedule.as_ref(),
+            args.fixed_prior,
+            true,
             dt,
         )?
     } else {
-        // Not used in estimates mode; a plain filter keeps the pipeline type simple.
-        Filter::new(args.vehicle.as_ref(), None, None, dt)?
+        // Not used in estimates mode; a plain filter keeps the chain type simple.
+        crate::config::estimator_design(args.vehicle.as_deref(), None, None, true, false, dt)?
     };
     let modes = if sensor_mode && !args.classify.no_imm {
-        Some(crate::pipeline::mode_models(&cal.classes, &vehicle, dt)?)
+        Some(mode_models(&cal.classes, &vehicle, dt)?)
     } else {
         None
     };
-    let mut pipe = Pipeline::new(filter, cal.clone(), dt, track_mode, modes)?;
+    let mut pipe = Chain::classifying(gains.filter(), cal.clone(), dt, track_mode, modes)?;
     let classes = cal.classes.clone();
-    let methods_used: Vec<&str> = pipe.classifier().methods_used().map(|m| m.name()).collect();
+    let methods_used: Vec<&str> = pipe
+        .classifier()
+        .context("a classifying chain")?
+        .methods_used()
+        .map(|m| m.name())
+        .collect();
 
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
-    writeln!(out, "{}", header(&classes))?;
+    writeln!(out, "{}", adhesion_header(&classes))?;
     let mut line_buf = String::with_capacity(512);
     let mut prev_t = t0 - dt;
     let tol = (1e-6 * dt).max(1e-9);
@@ -366,9 +324,10 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
                 let tp = vehicle.track_at_sites(g, distance);
                 let kappa = std::array::from_fn(|k| tp[k].curvature_1pm);
                 let cant = std::array::from_fn(|k| tp[k].cant_rad);
-                crate::pipeline::remove_track_terms(&mut sensors, &kappa, &cant, speed);
+                remove_track_terms(&mut sensors, &kappa, &cant, speed);
             }
-            pipe.step(&sensors, speed, alignment.as_ref()).1
+            pipe.step(&sensors, speed, alignment.as_ref())
+                .classification
         } else {
             let torque: [f64; 4] = std::array::from_fn(|i| v[i]);
             let acc: [f64; 4] = std::array::from_fn(|i| v[4 + i]);
@@ -377,12 +336,14 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
                 bail!("{name}: line {line}: an estimated torque is empty or NaN");
             }
             pipe.step_estimates(&torque, &acc, &gyro, speed, alignment.as_ref())
+                .classification
         };
+        let c = c.context("a classifying chain")?;
         if c.settled && t - t0 >= args.summary_settle {
             counts[c.condition] += 1;
         }
         rows += 1;
-        format_row(&mut line_buf, t, distance, speed, &classes, c);
+        format_adhesion_row(&mut line_buf, t, distance, speed, &classes, c);
         line_buf.push('\n');
         out.write_all(line_buf.as_bytes())?;
         Ok(())

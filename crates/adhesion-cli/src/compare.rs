@@ -12,8 +12,8 @@
 //! over the columns, what the regions are found on).
 
 use crate::args::{float_above, float_in};
-use crate::output::{Output, OutputTarget};
-use crate::table::ColumnReader;
+use adhesion::io::{Output, OutputTarget};
+use adhesion::io::ColumnReader;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use fusion::FusionError;
@@ -262,7 +262,7 @@ fn write_csv(
         let _ = writeln!(line, ",{}", cmax + 0.0);
         out.write_all(line.as_bytes())?;
     }
-    out.commit()
+    Ok(out.commit()?)
 }
 
 fn report(

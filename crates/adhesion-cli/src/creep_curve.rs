@@ -1,7 +1,7 @@
 //! `adhesion-cli creep-curve`: creep curves of adhesion conditions as CSV.
 
 use crate::args::CreepCurveArgs;
-use crate::output::{Output, OutputTarget};
+use adhesion::io::{Output, OutputTarget};
 use anyhow::{Context, Result};
 use contact_model::{
     AdhesionSet, Contact, ContactEllipse, CreepLaw, Creepage, HertzInputs, LinearKalker,
@@ -84,7 +84,7 @@ pub fn run(args: &CreepCurveArgs) -> Result<()> {
         }
         w.flush()?;
     }
-    out.commit()
+    Ok(out.commit()?)
 }
 
 /// Shortest round-trip representation of a float (negative zero written as 0).

@@ -13,47 +13,20 @@
 //! ±[`MAX_ACCEL_MPS2`] (≈ 100 g), a gyro beyond ±[`MAX_GYRO_RADPS`] (≈ 2000 °/s, the
 //! widest common MEMS range) or a `speed_mps` beyond ±[`MAX_SPEED_MPS`] (the toolkit's
 //! speed range; a km/h column trips it above 100 km/h) is refused with the line, the
-//! column and the likely cause.
+//! column and the likely cause (`adhesion::input`).
 
 use crate::args::float_in;
-use crate::output::{Output, OutputTarget};
-use crate::table::ColumnReader;
+use adhesion::input::{MAX_SPEED_MPS, magnitude_limit};
+use adhesion::io::{ColumnReader, Output, OutputTarget};
+use adhesion::schema::{channel_names, estimates_header};
+use adhesion::scores::R2Acc;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use estimator::{
-    Estimate, Estimator, EstimatorGains, EstimatorTuning, FixedLagSmoother, ScheduledEstimator,
-    ScheduledGains, ScheduledSmoother, SensorLayout, SpeedSchedule,
-};
+use estimator::Estimate;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
-use std::sync::Arc;
-use vehicle_dynamics::{Vehicle, VehicleParams, sensor_column_names};
-
-/// Largest accepted |accelerometer value| [m/s²] (≈ 100 g).
-pub const MAX_ACCEL_MPS2: f64 = 1000.0;
-/// Largest accepted |gyro value| [rad/s] (≈ 2000 °/s).
-pub const MAX_GYRO_RADPS: f64 = 35.0;
-/// Largest accepted |speed_mps| [m/s] (the range of `simulate --speed`).
-pub const MAX_SPEED_MPS: f64 = 100.0;
-
-/// The plausible magnitude limit of a sensor column and the likely cause of exceeding it
-/// (see the module docs); `None` for a column without a limit.
-fn magnitude_limit(column: &str) -> Option<(f64, &'static str)> {
-    if column.ends_with("_mps2") {
-        Some((
-            MAX_ACCEL_MPS2,
-            "m/s² expected: is the column in mm/s² or raw counts?",
-        ))
-    } else if column.ends_with("_radps") {
-        Some((
-            MAX_GYRO_RADPS,
-            "rad/s expected: is the column in mrad/s, deg/s or raw counts?",
-        ))
-    } else {
-        None
-    }
-}
+use vehicle_dynamics::sensor_column_names;
 
 /// Arguments of `estimate`.
 #[derive(Debug, Args)]
@@ -101,257 +74,6 @@ pub struct EstimateArgs {
     /// Do not print the summary (R², gaps) on standard error.
     #[arg(long, short)]
     pub quiet: bool,
-}
-
-/// The estimates CSV header.
-pub fn header(pass: &[&str]) -> String {
-    let mut h = vec!["time_s".to_string()];
-    h.extend(pass.iter().map(|s| s.to_string()));
-    for i in 1..=4 {
-        h.push(format!("ws{i}_force_lat_est_n"));
-    }
-    for i in 1..=4 {
-        h.push(format!("ws{i}_torque_yaw_est_nm"));
-    }
-    h.join(",")
-}
-
-/// Running R² of one channel.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct R2Acc {
-    n: f64,
-    sum: f64,
-    sum_sq: f64,
-    sse: f64,
-}
-
-impl R2Acc {
-    /// Adds one (truth, estimate) pair.
-    pub fn push(&mut self, truth: f64, est: f64) {
-        self.n += 1.0;
-        self.sum += truth;
-        self.sum_sq += truth * truth;
-        self.sse += (truth - est) * (truth - est);
-    }
-    /// R² = 1 − SSE/SST (NaN with fewer than 2 samples or a constant truth).
-    pub fn value(&self) -> f64 {
-        let sst = self.sum_sq - self.sum * self.sum / self.n;
-        if self.n < 2.0 || sst <= 0.0 {
-            f64::NAN
-        } else {
-            1.0 - self.sse / sst
-        }
-    }
-    /// Samples pushed.
-    pub fn samples(&self) -> f64 {
-        self.n
-    }
-    /// rms of the truth.
-    pub fn rms_true(&self) -> f64 {
-        (self.sum_sq / self.n).sqrt()
-    }
-    /// rms of the error (truth − estimate).
-    pub fn rms_error(&self) -> f64 {
-        (self.sse / self.n).sqrt()
-    }
-}
-
-/// Channel names of the 8 estimates, in `Estimate::channels` order.
-pub fn channel_names() -> [String; 8] {
-    std::array::from_fn(|k| {
-        if k < 4 {
-            format!("ws{}_force_lat", k + 1)
-        } else {
-            format!("ws{}_torque_yaw", k - 3)
-        }
-    })
-}
-
-/// Loads a vehicle TOML, or the bundled Mk3.
-pub fn load_vehicle(vehicle: Option<&PathBuf>) -> Result<Vehicle> {
-    let params = match vehicle {
-        Some(p) => {
-            let t = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read vehicle file {}", p.display()))?;
-            VehicleParams::from_toml_str(&t)
-                .with_context(|| format!("in vehicle file {}", p.display()))?
-        }
-        None => VehicleParams::mk3(),
-    };
-    Vehicle::new(params).context("vehicle")
-}
-
-/// Loads the vehicle and the tuning (sample rate set from `dt`).
-pub fn load_design(
-    vehicle: Option<&PathBuf>,
-    tuning: Option<&PathBuf>,
-    dt: f64,
-) -> Result<(Vehicle, EstimatorTuning)> {
-    let vehicle = load_vehicle(vehicle)?;
-    let mut tuning = match tuning {
-        Some(p) => {
-            let t = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read tuning file {}", p.display()))?;
-            EstimatorTuning::from_toml_str(&t)
-                .with_context(|| format!("in tuning file {}", p.display()))?
-        }
-        None => EstimatorTuning::bundled_default().context("bundled estimator tuning")?,
-    };
-    let rate = 1.0 / dt;
-    if !(10.0..=2000.0).contains(&rate) {
-        bail!(
-            "sample rate {rate} Hz (time step {dt} s) is outside the accepted range [10, 2000] Hz"
-        );
-    }
-    tuning.sample_rate_hz = rate;
-    Ok((vehicle, tuning))
-}
-
-/// Loads the vehicle and the tuning and computes the gains for sample interval `dt`.
-pub fn build_gains(
-    vehicle: Option<&PathBuf>,
-    tuning: Option<&PathBuf>,
-    dt: f64,
-) -> Result<EstimatorGains> {
-    let (vehicle, tuning) = load_design(vehicle, tuning, dt)?;
-    EstimatorGains::new(&vehicle, &tuning, &SensorLayout::default()).context("estimator gains")
-}
-
-/// Which force prior the estimator uses — the one rule every command shares:
-/// `--fixed-prior` → the tuning's one prior; `--schedule [FILE]` → that schedule; a
-/// `--tuning FILE` alone → its one prior (a custom tuning is not overridden); otherwise
-/// the bundled speed schedule when the speed is known, else the bundled tuning.
-/// Returns `None` for a fixed prior, `Some(file)` for a schedule (`None` = bundled).
-pub fn schedule_choice<'a>(
-    tuning: Option<&'a PathBuf>,
-    schedule: Option<Option<&'a PathBuf>>,
-    fixed: bool,
-    have_speed: bool,
-) -> Option<Option<&'a PathBuf>> {
-    if fixed {
-        return None;
-    }
-    if let Some(s) = schedule {
-        return Some(s);
-    }
-    if tuning.is_some() || !have_speed {
-        return None;
-    }
-    Some(None)
-}
-
-/// Loads the vehicle, the tuning and a schedule (bundled when `file` is None) and
-/// computes the gains of every design point for sample interval `dt`.
-pub fn build_scheduled_gains(
-    vehicle: Option<&PathBuf>,
-    tuning: Option<&PathBuf>,
-    file: Option<&PathBuf>,
-    dt: f64,
-) -> Result<ScheduledGains> {
-    let (v, t) = load_design(vehicle, tuning, dt)?;
-    let sched = match file {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("cannot read schedule file {}", p.display()))?;
-            SpeedSchedule::from_toml_str(&text)
-                .with_context(|| format!("in schedule file {}", p.display()))?
-        }
-        None => SpeedSchedule::bundled_default().context("bundled speed schedule")?,
-    };
-    ScheduledGains::new(&v, &t, &SensorLayout::default(), &sched)
-        .context("scheduled estimator gains")
-}
-
-/// Gains computed once and shared by many filters (sweep cases, training runs).
-#[derive(Clone)]
-pub enum SharedGains {
-    /// One design.
-    Plain(Arc<EstimatorGains>),
-    /// A speed schedule.
-    Scheduled(Arc<ScheduledGains>),
-}
-
-impl SharedGains {
-    /// The design for sample interval `dt`: `schedule` = None for one prior (the
-    /// tuning's), Some(None) for the bundled speed schedule, Some(Some(file)) for a
-    /// schedule TOML (see [`schedule_choice`]).
-    pub fn new(
-        vehicle: Option<&PathBuf>,
-        tuning: Option<&PathBuf>,
-        schedule: Option<Option<&PathBuf>>,
-        dt: f64,
-    ) -> Result<Self> {
-        Ok(match schedule {
-            None => Self::Plain(Arc::new(build_gains(vehicle, tuning, dt)?)),
-            Some(file) => {
-                Self::Scheduled(Arc::new(build_scheduled_gains(vehicle, tuning, file, dt)?))
-            }
-        })
-    }
-
-    /// The bundled design for the bundled vehicle at sample interval `dt`: the speed
-    /// schedule, or the one prior of default.toml with `fixed_prior`.
-    pub fn bundled(fixed_prior: bool, dt: f64) -> Result<Self> {
-        Self::new(None, None, (!fixed_prior).then_some(None), dt)
-    }
-
-    /// A fresh filter on these gains.
-    pub fn filter(&self) -> Filter {
-        match self {
-            Self::Plain(g) => Filter::Plain(Estimator::new(g.clone())),
-            Self::Scheduled(g) => Filter::Scheduled(ScheduledEstimator::new(g.clone())),
-        }
-    }
-}
-
-/// The causal filter: one static design, or gains scheduled by speed.
-pub enum Filter {
-    /// One design (the bundled tuning's).
-    Plain(Estimator),
-    /// Gains switched to the nearest design speed of a schedule.
-    Scheduled(ScheduledEstimator),
-}
-
-impl Filter {
-    /// Builds the filter (arguments as [`SharedGains::new`]).
-    pub fn new(
-        vehicle: Option<&PathBuf>,
-        tuning: Option<&PathBuf>,
-        schedule: Option<Option<&PathBuf>>,
-        dt: f64,
-    ) -> Result<Self> {
-        Ok(SharedGains::new(vehicle, tuning, schedule, dt)?.filter())
-    }
-
-    /// One sample at speed `speed_mps` (ignored by the plain design).
-    pub fn update(&mut self, sensors: &[f64; 14], speed_mps: f64) -> Estimate {
-        match self {
-            Self::Plain(e) => e.update(sensors),
-            Self::Scheduled(e) => e.update_at_speed(sensors, speed_mps),
-        }
-    }
-}
-
-/// The fixed-lag smoother of `estimate --lag`: one design, or a speed schedule.
-enum Smoother {
-    Plain(FixedLagSmoother),
-    Scheduled(ScheduledSmoother),
-}
-
-impl Smoother {
-    fn push(&mut self, sensors: &[f64; 14], speed_mps: f64) -> Option<Estimate> {
-        match self {
-            Self::Plain(s) => s.push(sensors),
-            Self::Scheduled(s) => s.push_at_speed(sensors, speed_mps),
-        }
-    }
-
-    fn finish(&mut self, sink: impl FnMut(Estimate)) {
-        match self {
-            Self::Plain(s) => s.finish(sink),
-            Self::Scheduled(s) => s.finish(sink),
-        }
-    }
 }
 
 /// A row read ahead: (line, wanted values, pass-through values, truth values).
@@ -473,23 +195,19 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     if args.schedule.is_some() && speed_pos.is_none() {
         bail!("{name}: --schedule needs a speed_mps column in the input");
     }
-    let choice = schedule_choice(
-        args.tuning.as_ref(),
-        args.schedule.as_ref().map(Option::as_ref),
+    let lag_samples = (args.lag / dt).round() as usize;
+    let shared = crate::config::estimator_design(
+        args.vehicle.as_deref(),
+        args.tuning.as_deref(),
+        args.schedule.as_ref(),
         args.fixed_prior,
         speed_pos.is_some(),
-    );
-    let lag_samples = (args.lag / dt).round() as usize;
-    let shared = SharedGains::new(args.vehicle.as_ref(), args.tuning.as_ref(), choice, dt)?;
+        dt,
+    )?;
     let mut est = shared.filter();
-    let mut smoother = match (&shared, lag_samples) {
-        (_, 0) => None,
-        (SharedGains::Plain(g), n) => Some(Smoother::Plain(
-            FixedLagSmoother::new(g.clone(), n).context("smoother")?,
-        )),
-        (SharedGains::Scheduled(g), n) => Some(Smoother::Scheduled(
-            ScheduledSmoother::new(g.clone(), n).context("smoother")?,
-        )),
+    let mut smoother = match lag_samples {
+        0 => None,
+        n => Some(shared.smoother(n)?),
     };
     // Smoother mode: the rows waiting for their estimate (time, pass-through, truth),
     // oldest first, at most `lag + 1`; their buffers are recycled.
@@ -499,7 +217,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     let mut spare: Vec<Waiting> = Vec::new();
 
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
-    writeln!(out, "{}", header(&pass))?;
+    writeln!(out, "{}", estimates_header(&pass))?;
     let mut acc = [R2Acc::default(); 8];
     let mut line_buf = String::with_capacity(512);
     let mut gaps = 0u64;

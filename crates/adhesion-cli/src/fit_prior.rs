@@ -14,9 +14,10 @@
 //! `fixtures/estimator/default.toml` are this command's output with its defaults
 //! (`just fit-prior`; a test checks that they are reproduced exactly).
 
-use crate::output::{Output, OutputTarget};
-use crate::sweep::{SeedList, parse_seeds};
-use crate::table::{Columns, uniform_interval};
+use adhesion::io::{Output, OutputTarget};
+use crate::args::{SeedList, parse_seeds};
+use adhesion::input::uniform_interval;
+use adhesion::io::Columns;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use estimator::{CoupledPrior, CoupledPriorFit, PriorFitOptions, RunWeighting, fit_coupled_prior};
@@ -163,7 +164,7 @@ fn simulate_run(a: &FitPriorArgs, cond: &str, speed: f64, seed: u64) -> Result<T
     f.speed.constant_mps = Some(speed);
     f.adhesion.default = cond.to_string();
     f.irregularity.scale = a.irregularity_scale;
-    let resolved = crate::simulate::resolve_file(f)?;
+    let resolved = adhesion::io::resolve_scenario(f)?;
     let sc = &resolved.scenario;
     let dt = 1.0 / sc.sample_rate_hz;
     let skip = (a.settle / dt).round() as usize;

@@ -1,27 +1,28 @@
 //! `adhesion-cli`: the thin binary of the low-adhesion detection toolkit.
 //!
-//! Layout (after ripgrep): [`args`] is what the user typed, validated by clap and by
-//! range checks; each command module turns it into the library objects and runs them;
-//! [`output`] writes results atomically. Library crates never print or exit; only this
-//! binary does, and it returns a non-zero exit status with a message naming the bad value
-//! or file on every error.
+//! Layout (after ripgrep): [`args`] and [`scenario_args`] are what the user typed,
+//! validated by clap and by range checks; [`config`] turns shared flags into library
+//! configuration; each command module turns its arguments into `adhesion` library calls
+//! and prints or writes what they return (`adhesion::io::Output` writes results
+//! atomically). No command module imports another. Library crates never print or exit;
+//! only this binary does, and it returns a non-zero exit status with a message naming the
+//! bad value or file on every error.
 
 mod analyze;
 mod args;
 mod calibrate;
 mod classify;
 mod compare;
+mod config;
 mod creep_curve;
 mod estimate;
 mod evaluate;
 mod fit_prior;
-mod output;
-mod pipeline;
 mod run;
+mod scenario_args;
 mod simulate;
 mod summarize;
 mod sweep;
-mod table;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -52,7 +53,7 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) if output::is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) if e.chain().any(adhesion::error::is_broken_pipe_link) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             for cause in e.chain().skip(1) {

@@ -7,7 +7,7 @@
 //! adhesion and the low-adhesion alarm (detection, delay, false alarms; dry runs with any
 //! low-adhesion sample).
 
-use crate::output::{Output, OutputTarget};
+use adhesion::io::{Output, OutputTarget};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::calibration::Method;
@@ -338,5 +338,5 @@ pub fn run(a: &SummarizeArgs) -> Result<()> {
     );
     let mut out = Output::open(&OutputTarget::parse(&a.output))?;
     out.write_all(s.as_bytes())?;
-    out.commit()
+    Ok(out.commit()?)
 }

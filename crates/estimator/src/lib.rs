@@ -21,6 +21,11 @@
 //!   prior), [`ScheduledGains`] (one [`EstimatorGains`] per design speed, computed once)
 //!   and [`ScheduledEstimator::update_at_speed`] (the filter of the nearest design speed,
 //!   state kept across switches).
+//! * [`plan`]: the planner — [`EstimatorDesign`] (vehicle + tuning + layout +
+//!   [`PriorChoice`] `Fixed | Bundled | Schedule`, gains computed once) hands out
+//!   [`CreepForceFilter`]s and [`CreepForceSmoother`]s that take the speed with each
+//!   sample, one prior or a schedule alike; [`PriorChoice::resolve`] is the toolkit's
+//!   prior rule.
 //! * [`dare`]: the filter-form discrete Riccati equation by structured doubling.
 //! * [`modes`]: one linear model per adhesion condition (the linearised vehicle with its
 //!   creep coefficients plus an ERRI alignment prior, 36 states), discretised exactly,
@@ -147,6 +152,7 @@ pub mod error;
 pub mod expm;
 pub mod filter;
 pub mod modes;
+pub mod plan;
 pub mod prior;
 pub mod riccati;
 pub mod schedule;
@@ -162,6 +168,7 @@ pub use filter::{
     standstill_mean,
 };
 pub use modes::{AdhesionModel, ContinuousAdhesionModel, ModeDesign};
+pub use plan::{CreepForceFilter, CreepForceSmoother, EstimatorDesign, PriorChoice};
 pub use prior::{
     CoupledPrior, CoupledPriorFit, DEFAULT_LAG_DISTANCE_M, PriorFitOptions, RunWeighting,
     fit_coupled_prior,

@@ -8,7 +8,8 @@
 //! line longer than [`MAX_LINE_BYTES`] is refused (a binary file or a file without line
 //! breaks would otherwise be buffered whole).
 
-use anyhow::{Context, Result, bail};
+use crate::bail;
+use crate::error::{Error, Result, ResultExt as _};
 use std::fs::File;
 use std::io::{self, BufReader, Read};
 
@@ -244,7 +245,7 @@ impl ColumnReader {
                 continue;
             }
             *slot = cell.parse::<f64>().map_err(|_| {
-                anyhow::anyhow!(
+                crate::invalid!(
                     "{}: line {line}, column '{}': '{cell}' is not a number",
                     self.name,
                     self.headers[i]
@@ -261,7 +262,7 @@ impl ColumnReader {
         for (slot, &i) in out.iter_mut().zip(idx) {
             let t = self.text(i);
             *slot = t.parse().map_err(|_| {
-                anyhow::anyhow!(
+                crate::invalid!(
                     "{}: line {line}, column '{}': '{t}' is not a number",
                     self.name,
                     self.headers[i]
@@ -279,7 +280,7 @@ impl ColumnReader {
 
 /// A CSV error as a message naming the source and the line (an I/O error keeps its kind,
 /// so that a broken pipe is still recognised).
-fn csv_error(name: &str, e: csv::Error) -> anyhow::Error {
+fn csv_error(name: &str, e: csv::Error) -> Error {
     let line = e.position().map(csv::Position::line);
     match (e.kind(), line) {
         (
@@ -287,17 +288,15 @@ fn csv_error(name: &str, e: csv::Error) -> anyhow::Error {
                 expected_len, len, ..
             },
             Some(line),
-        ) => anyhow::anyhow!(
+        ) => crate::invalid!(
             "{name}: line {line} has {len} cells, the header has {expected_len} (a truncated or malformed row)"
         ),
         (csv::ErrorKind::Io(_), _) => match e.into_kind() {
-            csv::ErrorKind::Io(io) => {
-                anyhow::Error::new(io).context(format!("{name}: cannot read"))
-            }
-            _ => anyhow::anyhow!("{name}: cannot read"),
+            csv::ErrorKind::Io(io) => Error::from(io).context(format!("{name}: cannot read")),
+            _ => crate::invalid!("{name}: cannot read"),
         },
-        (_, Some(line)) => anyhow::anyhow!("{name}: line {line}: {e}"),
-        (_, None) => anyhow::anyhow!("{name}: {e}"),
+        (_, Some(line)) => crate::invalid!("{name}: line {line}: {e}"),
+        (_, None) => crate::invalid!("{name}: {e}"),
     }
 }
 
@@ -342,34 +341,12 @@ impl Columns {
     }
 }
 
-/// Checks that `time` is finite, increasing and uniform within 1e-6 relative (or 1 µs),
-/// and returns the sample interval. Errors name the line.
-pub fn uniform_interval(name: &str, time: &[f64], lines: &[u64]) -> Result<f64> {
-    if time.len() < 2 {
-        bail!("{name}: needs at least 2 rows to know the sample interval");
-    }
-    let dt = time[1] - time[0];
-    if !(dt.is_finite() && dt > 0.0) {
-        bail!(
-            "{name}: line {}: time_s must increase (got {} after {})",
-            lines[1],
-            time[1],
-            time[0]
-        );
-    }
-    let tol = (1e-6 * dt).max(1e-9);
-    for k in 1..time.len() {
-        let step = time[k] - time[k - 1];
-        if !time[k].is_finite() || (step - dt).abs() > tol.max(1e-9 * time[k].abs()) {
-            bail!(
-                "{name}: line {}: non-uniform time step {} s (the first step is {} s); the sample interval must be uniform",
-                lines[k],
-                step,
-                dt
-            );
-        }
-    }
-    Ok(dt)
+/// Reads a track profile CSV (`distance_m`, `alignment_m`, uniform spacing); an invalid
+/// profile's error is put after `context` and the path ("in irregularity file x.csv").
+pub fn read_track_profile(path: &str, context: &str) -> Result<vehicle_dynamics::TrackProfile> {
+    let cols = Columns::read(path, &["distance_m", "alignment_m"])?;
+    vehicle_dynamics::TrackProfile::from_samples(cols.get("distance_m"), cols.get("alignment_m"))
+        .with_context(|| format!("{context} {path}"))
 }
 
 /// Reads a track geometry CSV (`distance_m, curvature_1pm, cant_rad`; docs/file-formats.md)

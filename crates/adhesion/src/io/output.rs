@@ -10,7 +10,8 @@
 //! device node. A symbolic link is followed, so the file it points to is replaced. Every
 //! write error (disk full, permission, a closed pipe) names the destination.
 
-use anyhow::{Context, Result};
+use crate::bail;
+use crate::error::{Result, ResultExt as _};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -65,7 +66,7 @@ impl Output {
                     && !meta.is_file()
                 {
                     if meta.is_dir() {
-                        anyhow::bail!("cannot write {describe}: it is a folder");
+                        bail!("cannot write {describe}: it is a folder");
                     }
                     let f = std::fs::OpenOptions::new()
                         .write(true)
@@ -90,7 +91,7 @@ impl Output {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())
                     && !dir.is_dir()
                 {
-                    anyhow::bail!(
+                    bail!(
                         "cannot write {describe}: folder {} does not exist",
                         dir.display()
                     );
@@ -173,16 +174,4 @@ fn temp_path(path: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".to_string());
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-/// True when an error chain ends in a broken pipe (the reader went away): such a run ends
-/// quietly with success, like other Unix tools.
-pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
-    err.chain().any(|e| {
-        e.downcast_ref::<io::Error>()
-            .is_some_and(|io| io.kind() == io::ErrorKind::BrokenPipe)
-            || e.downcast_ref::<csv::Error>().is_some_and(|c| {
-                matches!(c.kind(), csv::ErrorKind::Io(io) if io.kind() == io::ErrorKind::BrokenPipe)
-            })
-    })
 }

@@ -1,0 +1,297 @@
+//! The scenario flags shared by `simulate` and `run` (`--scenario FILE` and the flags that
+//! override it) and their resolution into a scenario with every file it names loaded
+//! (`adhesion::io::resolve_scenario`).
+
+use crate::args::{float_above, float_in};
+use adhesion::io::{ResolvedScenario, resolve_scenario};
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use vehicle_dynamics::scenario::{CreepLawChoice, Patch};
+use vehicle_dynamics::track::CurveSpec;
+use vehicle_dynamics::{IrregularityLevel, ScenarioFile, SensorPreset};
+
+/// Arguments of `simulate`. Flags override the values of `--scenario`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Scenario TOML (see `docs/file-formats.md`); flags below override its values. File
+    /// names inside it are relative to its folder.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Vehicle TOML; default the bundled BR Mk3 (fixtures/vehicles/mk3.toml).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Constant speed [m/s], 2–100. Default 30.
+    #[arg(long, value_parser = float_in(2.0, 100.0, "m/s"))]
+    pub speed: Option<f64>,
+    /// Speed profile instead of a constant speed: TIME_S:SPEED_MPS pairs, comma separated,
+    /// linear between points, first at time 0 (e.g. 0:20,30:40).
+    #[arg(long)]
+    pub speed_profile: Option<String>,
+    /// Recorded duration [s], (0, 3600]. Default 60.
+    #[arg(long, value_parser = float_above(0.0, 3600.0, "s"))]
+    pub duration: Option<f64>,
+    /// Adhesion condition outside patches (dry, wet, low, very-low or a --conditions-file
+    /// name). Default dry.
+    #[arg(long)]
+    pub condition: Option<String>,
+    /// TOML of extra adhesion conditions ([conditions.<name>] Polach sets).
+    #[arg(long)]
+    pub conditions_file: Option<PathBuf>,
+    /// The paper's step test: time [s] at which the leading wheelset enters NAME (--step-to)
+    /// to the end of the run; each following wheelset enters it in turn.
+    #[arg(long, value_parser = float_in(0.0, 3600.0, "s"), requires = "step_to")]
+    pub step_at: Option<f64>,
+    /// Condition after --step-at.
+    #[arg(long, requires = "step_at")]
+    pub step_to: Option<String>,
+    /// An adhesion patch START_M:END_M:NAME along the track (distance of the leading
+    /// wheelset from its position at t = 0); repeatable; later patches win.
+    #[arg(long = "patch")]
+    pub patches: Vec<String>,
+    /// Seed of every random choice (irregularity phases, sensor noise). Default 1.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Irregularity scale factor, 0–10 (0.5 / 1 / 2 = half / full / double). Default 1.
+    #[arg(long, value_parser = float_in(0.0, 10.0, "-"))]
+    pub irregularity_scale: Option<f64>,
+    /// ERRI B176 irregularity level: low or high. Default low.
+    #[arg(long, value_parser = crate::args::parse_level)]
+    pub irregularity_level: Option<IrregularityLevel>,
+    /// Seed of the irregularity alone (default: --seed), e.g. to keep the track while
+    /// changing the sensor noise.
+    #[arg(long)]
+    pub irregularity_seed: Option<u64>,
+    /// Measured alignment CSV with columns distance_m, alignment_m (instead of ERRI).
+    #[arg(long)]
+    pub irregularity_file: Option<PathBuf>,
+    /// Output sample rate [Hz], 10–2000. Default 200.
+    #[arg(long, value_parser = float_in(10.0, 2000.0, "Hz"))]
+    pub sample_rate: Option<f64>,
+    /// Accelerometer noise, rms per sample [m/s²], 0–10. Default 0.02.
+    #[arg(long, value_parser = float_in(0.0, 10.0, "m/s²"))]
+    pub accel_noise: Option<f64>,
+    /// Gyro noise, rms per sample [rad/s], 0–1. Default 0.001.
+    #[arg(long, value_parser = float_in(0.0, 1.0, "rad/s"))]
+    pub gyro_noise: Option<f64>,
+    /// Constant accelerometer bias [m/s²], −10–10. Default 0.
+    #[arg(long, value_parser = float_in(-10.0, 10.0, "m/s²"))]
+    pub accel_bias: Option<f64>,
+    /// Constant gyro bias [rad/s], −1–1. Default 0.
+    #[arg(long, value_parser = float_in(-1.0, 1.0, "rad/s"))]
+    pub gyro_bias: Option<f64>,
+    /// Sensor error preset: ideal (white noise and the biases above only: the default),
+    /// mems (a low-cost uncalibrated MEMS IMU: per-sensor offsets ±0.3 m/s² and ±17.5
+    /// mrad/s, scale factor ±2 %, misalignment ±0.02 rad, bias random walk and
+    /// instability, drift, quantisation, noise ×1.5 plus the data-sheet density) or
+    /// tactical (an ADIS16495-class IMU). Per-sensor values are drawn from --seed; the
+    /// scenario's [sensors] section overrides any of them (docs/file-formats.md), the
+    /// values and their sources are in docs/vehicle-dynamics.md.
+    #[arg(long, value_parser = crate::args::parse_preset)]
+    pub sensor_preset: Option<SensorPreset>,
+    /// Run-in simulated before t = 0 and not recorded [s], 0–60. Default 3.
+    #[arg(long, value_parser = float_in(0.0, 60.0, "s"))]
+    pub settle: Option<f64>,
+    /// Creep law at the contacts: polach (default) or linear (Kalker × (k_A + k_S)/2).
+    #[arg(long, value_parser = parse_law)]
+    pub creep_law: Option<CreepLawChoice>,
+    /// A curve START_M:TRANSITION_M:LENGTH_M:RADIUS_M:CANT_MM (entry and exit clothoids of
+    /// TRANSITION_M, constant radius over LENGTH_M; RADIUS_M + left-hand, − right-hand,
+    /// |R| ≥ 150; cant 0–180 mm over 1500 mm); repeatable, in order, not overlapping.
+    #[arg(long = "curve", allow_hyphen_values = true)]
+    pub curves: Vec<String>,
+    /// Track geometry CSV with columns distance_m, curvature_1pm, cant_rad (instead of
+    /// --curve); it must cover the whole run.
+    #[arg(long, conflicts_with = "curves")]
+    pub track_file: Option<PathBuf>,
+    /// Output CSV file, or - for standard output. A file is written atomically, with a
+    /// sidecar FILE.scenario.toml (and FILE.vehicle.toml, FILE.conditions.toml).
+    #[arg(long, short, default_value = "-")]
+    pub output: String,
+    /// Do not print the run summary on standard error.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn parse_law(s: &str) -> Result<CreepLawChoice, String> {
+    match s {
+        "polach" => Ok(CreepLawChoice::Polach),
+        "linear" => Ok(CreepLawChoice::Linear),
+        _ => Err(format!("'{s}': use polach or linear")),
+    }
+}
+
+fn parse_patch(s: &str) -> Result<Patch> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        bail!("--patch '{s}': expected START_M:END_M:NAME, e.g. 300:450:low");
+    }
+    let num = |p: &str, what: &str| -> Result<f64> {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| format!("--patch '{s}': {what} '{p}' is not a number of metres"))
+    };
+    Ok(Patch {
+        start_m: num(parts[0], "start")?,
+        end_m: num(parts[1], "end")?,
+        condition: parts[2].trim().to_string(),
+    })
+}
+
+fn parse_curve(s: &str) -> Result<CurveSpec> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 5 {
+        bail!(
+            "--curve '{s}': expected START_M:TRANSITION_M:LENGTH_M:RADIUS_M:CANT_MM, e.g. 200:80:400:1000:100"
+        );
+    }
+    let num = |i: usize, what: &str| -> Result<f64> {
+        parts[i]
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| format!("--curve '{s}': {what} '{}' is not a number", parts[i]))
+    };
+    Ok(CurveSpec {
+        start_m: num(0, "start")?,
+        transition_m: num(1, "transition length")?,
+        exit_transition_m: None,
+        length_m: num(2, "length")?,
+        radius_m: num(3, "radius")?,
+        cant_mm: num(4, "cant")?,
+    })
+}
+
+fn parse_profile(s: &str) -> Result<Vec<[f64; 2]>> {
+    s.split(',')
+        .map(|pair| {
+            let (t, v) = pair
+                .split_once(':')
+                .with_context(|| format!("--speed-profile '{pair}': expected TIME_S:SPEED_MPS"))?;
+            let p = |x: &str| {
+                x.trim()
+                    .parse::<f64>()
+                    .with_context(|| format!("--speed-profile '{pair}': '{x}' is not a number"))
+            };
+            Ok([p(t)?, p(v)?])
+        })
+        .collect()
+}
+
+/// Merges `--scenario` and the flags and loads every file they name.
+pub fn resolve(args: &SimulateArgs) -> Result<ResolvedScenario> {
+    resolve_over(args, ScenarioFile::default())
+}
+
+/// As [`resolve`], with `default` as the scenario when `--scenario` is not given.
+pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<ResolvedScenario> {
+    let (mut file, base) = match &args.scenario {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read scenario file {}", p.display()))?;
+            let f = ScenarioFile::from_toml_str(&text)
+                .with_context(|| format!("in scenario file {}", p.display()))?;
+            (f, p.parent().map(Path::to_path_buf).unwrap_or_default())
+        }
+        None => (default, PathBuf::new()),
+    };
+    let rel = |s: &str| -> PathBuf {
+        let p = PathBuf::from(s);
+        if p.is_absolute() { p } else { base.join(p) }
+    };
+    if let Some(v) = &args.vehicle {
+        file.vehicle_file = Some(v.display().to_string());
+    } else if let Some(v) = &file.vehicle_file {
+        file.vehicle_file = Some(rel(v).display().to_string());
+    }
+    if let Some(v) = args.speed {
+        file.speed.constant_mps = Some(v);
+        file.speed.profile = None;
+    }
+    if let Some(p) = &args.speed_profile {
+        file.speed.profile = Some(parse_profile(p)?);
+        file.speed.constant_mps = None;
+    }
+    if let Some(d) = args.duration {
+        file.duration_s = d;
+    }
+    if let Some(c) = &args.condition {
+        file.adhesion.default = c.clone();
+    }
+    if let Some(c) = &args.conditions_file {
+        file.adhesion.conditions_file = Some(c.display().to_string());
+    } else if let Some(c) = &file.adhesion.conditions_file {
+        file.adhesion.conditions_file = Some(rel(c).display().to_string());
+    }
+    if let (Some(t), Some(to)) = (args.step_at, &args.step_to) {
+        file.adhesion.step_at_s = Some(t);
+        file.adhesion.step_to = Some(to.clone());
+    }
+    for p in &args.patches {
+        file.adhesion.patches.push(parse_patch(p)?);
+    }
+    if let Some(s) = args.seed {
+        file.seed = s;
+    }
+    if let Some(s) = args.irregularity_scale {
+        file.irregularity.scale = s;
+    }
+    if let Some(l) = args.irregularity_level {
+        file.irregularity.level = l;
+    }
+    if let Some(s) = args.irregularity_seed {
+        file.irregularity.seed = Some(s);
+    }
+    if let Some(f) = &args.irregularity_file {
+        file.irregularity.file = Some(f.display().to_string());
+    } else if let Some(f) = &file.irregularity.file {
+        file.irregularity.file = Some(rel(f).display().to_string());
+    }
+    if let Some(r) = args.sample_rate {
+        file.sample_rate_hz = r;
+    }
+    if let Some(v) = args.accel_noise {
+        file.sensors.accel_noise_mps2 = v;
+    }
+    if let Some(v) = args.gyro_noise {
+        file.sensors.gyro_noise_radps = v;
+    }
+    if let Some(v) = args.accel_bias {
+        file.sensors.accel_bias_mps2 = v;
+    }
+    if let Some(v) = args.gyro_bias {
+        file.sensors.gyro_bias_radps = v;
+    }
+    if let Some(p) = args.sensor_preset {
+        file.sensors.preset = p;
+    }
+    if let Some(v) = args.settle {
+        file.settle_s = v;
+    }
+    if let Some(l) = args.creep_law {
+        file.creep_law = l;
+    }
+    if !args.curves.is_empty() {
+        file.track.file = None;
+        file.track.curves = args
+            .curves
+            .iter()
+            .map(|c| parse_curve(c))
+            .collect::<Result<_>>()?;
+    }
+    if let Some(f) = &args.track_file {
+        file.track.curves.clear();
+        file.track.file = Some(f.display().to_string());
+    } else if let Some(f) = &file.track.file {
+        file.track.file = Some(rel(f).display().to_string());
+    }
+    match &args.scenario {
+        Some(p) => resolve_scenario(file)
+            .with_context(|| format!("in scenario file {} (with the flags given)", p.display())),
+        None => Ok(resolve_scenario(file)?),
+    }
+}
+

@@ -1,0 +1,165 @@
+//! The library's one error type, composed from the layers' errors with `#[from]` (the
+//! shape of diffsol's): the source error is kept (a `toml::de::Error` still says line and
+//! column, an `io::Error` keeps its kind so that a closed pipe is recognised), and
+//! [`Error::Context`] adds what was being done ("in calibration file x.toml") in front of
+//! it, as a chain of [`std::error::Error::source`]s that the binary prints one per line.
+
+use std::fmt::Display;
+
+/// Everything that can go wrong in the toolkit's library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Input refused (a file, a row, a field or a parameter outside its accepted range):
+    /// the message names it and the accepted range.
+    #[error("{0}")]
+    Invalid(String),
+    /// What was being done, in front of the error that stopped it.
+    #[error("{context}")]
+    Context {
+        /// What was being done.
+        context: String,
+        /// The error.
+        #[source]
+        source: Box<Error>,
+    },
+    /// Reading or writing a file or a stream.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// CSV input or output.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// A TOML file that does not parse or does not fit its schema.
+    #[error(transparent)]
+    TomlRead(#[from] toml::de::Error),
+    /// A value that cannot be written as TOML.
+    #[error(transparent)]
+    TomlWrite(#[from] toml::ser::Error),
+    /// The contact model.
+    #[error(transparent)]
+    Contact(#[from] contact_model::ContactError),
+    /// The vehicle model and simulator.
+    #[error(transparent)]
+    Vehicle(#[from] vehicle_dynamics::VehicleError),
+    /// The creep-force estimator.
+    #[error(transparent)]
+    Estimator(#[from] estimator::EstimatorError),
+    /// Post-processing (wavelets, regressors, spectra).
+    #[error(transparent)]
+    Postproc(#[from] postproc::PostprocError),
+    /// Fusion (indicators, mode tracker, classifier, calibration, evaluation).
+    #[error(transparent)]
+    Fusion(#[from] fusion::FusionError),
+}
+
+/// The library's result.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// An input refused, with its message.
+    pub fn invalid(message: impl Into<String>) -> Self {
+        Self::Invalid(message.into())
+    }
+
+    /// This error with `context` in front.
+    pub fn context(self, context: impl Display) -> Self {
+        Self::Context {
+            context: context.to_string(),
+            source: Box::new(self),
+        }
+    }
+
+    /// The errors of the chain, outermost first (this one, then its sources).
+    pub fn chain(&self) -> impl Iterator<Item = &(dyn std::error::Error + 'static)> {
+        let mut next: Option<&(dyn std::error::Error + 'static)> = Some(self);
+        std::iter::from_fn(move || {
+            let e = next?;
+            next = e.source();
+            Some(e)
+        })
+    }
+
+    /// True when the chain ends in a closed pipe (the reader went away): a command-line
+    /// front end then ends quietly with success, like other Unix tools.
+    pub fn is_broken_pipe(&self) -> bool {
+        self.chain().any(is_broken_pipe_link)
+    }
+}
+
+/// True when one error of a chain is a closed pipe: an `io::Error` of that kind, a CSV
+/// error around one, or this crate's [`Error::Io`] / [`Error::Csv`] holding one (they are
+/// transparent, so the `io::Error` is not a separate link of the chain).
+pub fn is_broken_pipe_link(e: &(dyn std::error::Error + 'static)) -> bool {
+    let io_pipe = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
+    let csv_pipe = |c: &csv::Error| matches!(c.kind(), csv::ErrorKind::Io(io) if io_pipe(io));
+    e.downcast_ref::<std::io::Error>().is_some_and(io_pipe)
+        || e.downcast_ref::<csv::Error>().is_some_and(csv_pipe)
+        || e.downcast_ref::<Error>().is_some_and(|x| match x {
+            Error::Io(io) => io_pipe(io),
+            Error::Csv(c) => csv_pipe(c),
+            _ => false,
+        })
+}
+
+/// `context` / `with_context` on results and options (as `anyhow::Context`), producing
+/// [`Error::Context`] around the converted source error.
+pub trait ResultExt<T> {
+    /// Puts `context` in front of the error.
+    fn context(self, context: impl Display) -> Result<T>;
+    /// Puts the context `f` computes in front of the error (only on error).
+    fn with_context<C: Display>(self, f: impl FnOnce() -> C) -> Result<T>;
+}
+
+impl<T, E: Into<Error>> ResultExt<T> for std::result::Result<T, E> {
+    fn context(self, context: impl Display) -> Result<T> {
+        self.map_err(|e| e.into().context(context))
+    }
+    fn with_context<C: Display>(self, f: impl FnOnce() -> C) -> Result<T> {
+        self.map_err(|e| e.into().context(f()))
+    }
+}
+
+impl<T> ResultExt<T> for Option<T> {
+    fn context(self, context: impl Display) -> Result<T> {
+        self.ok_or_else(|| Error::invalid(context.to_string()))
+    }
+    fn with_context<C: Display>(self, f: impl FnOnce() -> C) -> Result<T> {
+        self.ok_or_else(|| Error::invalid(f().to_string()))
+    }
+}
+
+/// Returns early with [`Error::Invalid`] and a formatted message (as `anyhow::bail!`).
+#[macro_export]
+macro_rules! bail {
+    ($($arg:tt)*) => {
+        return Err($crate::Error::Invalid(format!($($arg)*)))
+    };
+}
+
+/// An [`Error::Invalid`] with a formatted message (as `anyhow::anyhow!`).
+#[macro_export]
+macro_rules! invalid {
+    ($($arg:tt)*) => {
+        $crate::Error::Invalid(format!($($arg)*))
+    };
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn context_keeps_the_source_and_its_kind() {
+        let io = std::io::Error::new(std::io::ErrorKind::BrokenPipe, "pipe closed");
+        let e: Error = Err::<(), _>(io).context("cannot write x.csv").unwrap_err();
+        assert_eq!(e.to_string(), "cannot write x.csv");
+        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        assert_eq!(chain, ["cannot write x.csv", "pipe closed"]);
+        assert!(e.is_broken_pipe());
+        let toml_err = toml::from_str::<toml::Table>("x = ").unwrap_err();
+        let e = Error::from(toml_err).context("in calibration file c.toml");
+        let inner = e.chain().nth(1).unwrap();
+        assert!(inner.downcast_ref::<toml::de::Error>().is_some());
+        assert!(!e.is_broken_pipe());
+    }
+}

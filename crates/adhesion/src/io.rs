@@ -1,0 +1,140 @@
+//! The one part of the library that touches the file system (a project choice: the binary,
+//! the examples and a future Python package all need the same readers, with the same
+//! errors naming the file, the line and the column). Everything else in the crate takes
+//! values, readers and writers.
+//!
+//! - [`ColumnReader`] / [`Columns`]: CSV input by column name, streaming or whole, with
+//!   the line-length and line-ending guards of the file-format contract
+//!   (`docs/file-formats.md`).
+//! - [`Output`]: a file written atomically (temporary sibling, renamed when complete), or
+//!   standard output.
+//! - Loaders of the TOML artefacts (vehicle, estimator tuning, speed schedule,
+//!   calibration) and of the files a scenario names ([`resolve_scenario`]).
+
+mod output;
+mod reader;
+
+pub use output::{Output, OutputTarget};
+pub use reader::{
+    ColumnReader, Columns, MAX_LINE_BYTES, open_source, read_track_geometry, read_track_profile,
+};
+
+use crate::error::{Result, ResultExt as _};
+use estimator::{EstimatorTuning, SpeedSchedule};
+use fusion::Calibration;
+use std::path::Path;
+use contact_model::AdhesionSet;
+use vehicle_dynamics::{Scenario, ScenarioFile, Vehicle, VehicleParams};
+
+/// Reads a text file; the error names it as `what` ("vehicle file", …).
+///
+/// # Errors
+/// The file cannot be read.
+pub fn read_text(path: &Path, what: &str) -> Result<String> {
+    std::fs::read_to_string(path).with_context(|| format!("cannot read {what} {}", path.display()))
+}
+
+/// A vehicle TOML, or the bundled Mk3.
+///
+/// # Errors
+/// The file cannot be read or is not a valid vehicle.
+pub fn load_vehicle(path: Option<&Path>) -> Result<Vehicle> {
+    let params = match path {
+        Some(p) => VehicleParams::from_toml_str(&read_text(p, "vehicle file")?)
+            .with_context(|| format!("in vehicle file {}", p.display()))?,
+        None => VehicleParams::mk3(),
+    };
+    Vehicle::new(params).context("vehicle")
+}
+
+/// An estimator tuning TOML, or the bundled default; its sample rate becomes `1 / dt_s`.
+///
+/// # Errors
+/// The file cannot be read or is invalid; a sample rate outside 10–2000 Hz.
+pub fn load_tuning(path: Option<&Path>, dt_s: f64) -> Result<EstimatorTuning> {
+    let tuning = match path {
+        Some(p) => EstimatorTuning::from_toml_str(&read_text(p, "tuning file")?)
+            .with_context(|| format!("in tuning file {}", p.display()))?,
+        None => EstimatorTuning::bundled_default().context("bundled estimator tuning")?,
+    };
+    crate::design::with_sample_interval(tuning, dt_s)
+}
+
+/// A speed schedule TOML.
+///
+/// # Errors
+/// The file cannot be read or is invalid.
+pub fn load_schedule(path: &Path) -> Result<SpeedSchedule> {
+    SpeedSchedule::from_toml_str(&read_text(path, "schedule file")?)
+        .with_context(|| format!("in schedule file {}", path.display()))
+}
+
+/// A calibration TOML, or the bundled Mk3 calibration.
+///
+/// # Errors
+/// The file cannot be read or is invalid.
+pub fn load_calibration(path: Option<&Path>) -> Result<Calibration> {
+    match path {
+        Some(p) => Calibration::from_toml_str(&read_text(p, "calibration file")?)
+            .with_context(|| format!("in calibration file {}", p.display())),
+        None => Calibration::bundled_mk3().context("bundled calibration"),
+    }
+}
+
+/// A scenario with everything it refers to loaded.
+#[derive(Debug, Clone)]
+pub struct ResolvedScenario {
+    /// The merged scenario file (what a sidecar records).
+    pub file: ScenarioFile,
+    /// The validated scenario.
+    pub scenario: Scenario,
+    /// Vehicle TOML text actually used.
+    pub vehicle_toml: String,
+    /// Extra conditions TOML text, if any.
+    pub conditions_toml: Option<String>,
+}
+
+/// Loads the files a (path-resolved) scenario file names — vehicle, extra conditions,
+/// measured irregularity, track geometry — and validates the scenario.
+///
+/// # Errors
+/// A file that cannot be read or is invalid (named); an invalid scenario.
+pub fn resolve_scenario(file: ScenarioFile) -> Result<ResolvedScenario> {
+    let vehicle_toml = match &file.vehicle_file {
+        Some(p) => read_text(Path::new(p), "vehicle file")?,
+        None => vehicle_dynamics::params::MK3_TOML.to_string(),
+    };
+    let vehicle = VehicleParams::from_toml_str(&vehicle_toml).with_context(|| {
+        format!(
+            "in vehicle file {}",
+            file.vehicle_file.as_deref().unwrap_or("(bundled mk3.toml)")
+        )
+    })?;
+    let mut conditions = AdhesionSet::presets();
+    let conditions_toml = match &file.adhesion.conditions_file {
+        Some(p) => {
+            let t = read_text(Path::new(p), "conditions file")?;
+            conditions
+                .merge_toml(&t)
+                .with_context(|| format!("in conditions file {p}"))?;
+            Some(t)
+        }
+        None => None,
+    };
+    let measured = match &file.irregularity.file {
+        Some(p) => Some(read_track_profile(p, "in irregularity file")?),
+        None => None,
+    };
+    let geometry = match &file.track.file {
+        Some(p) => Some(read_track_geometry(p)?),
+        None => None,
+    };
+    let scenario = Scenario::from_file_with_track(&file, vehicle, conditions, measured, geometry)
+        .context("scenario")?;
+    Ok(ResolvedScenario {
+        file,
+        scenario,
+        vehicle_toml,
+        conditions_toml,
+    })
+}

@@ -1,0 +1,55 @@
+//! The low-adhesion detection toolkit as a library (as ripgrep's `grep` crate is
+//! ripgrep's): the one simulate → estimate → classify chain and everything built on it —
+//! sweeps, classifier training, scores and reports, the CSV schema, input checks — so that
+//! a Rust program, a notebook or the Python package runs exactly what the command line
+//! runs. `adhesion-cli` is a thin front end over this crate (args → config → library call
+//! → print).
+//!
+//! | module | what |
+//! |---|---|
+//! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
+//! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
+//! | [`scenarios`] | the main job, sweep cases, training runs |
+//! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
+//! | [`report`] | reports and tables as values |
+//! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
+//! | [`train`] | calibration from training runs |
+//! | [`schema`] | every CSV layout |
+//! | [`input`] | plausibility and uniform-time checks shared by every reader |
+//! | [`io`] | the CSV reader, atomic output, TOML loaders (the only module touching files) |
+//! | [`error`] | the one error type |
+//!
+//! ```no_run
+//! # fn main() -> adhesion::Result<()> {
+//! use adhesion::{Chain, Feed, io, run_scenario, scores::Scorer};
+//! use std::sync::Arc;
+//! let resolved = io::resolve_scenario(adhesion::scenarios::main_job()?)?;
+//! let sc = &resolved.scenario;
+//! let dt = 1.0 / sc.sample_rate_hz;
+//! let cal = Arc::new(io::load_calibration(None)?);
+//! let gains = crate::design::bundled_design(false, dt)?;
+//! let mut chain = Chain::classifying(gains.filter(), cal.clone(), dt, false, None)?;
+//! let used = chain.classifier().map(|c| c.methods_used().collect::<Vec<_>>()).unwrap_or_default();
+//! let mut scorer = Scorer::new(&cal, &sc.adhesion.names, used.into_iter(), Default::default(), 2.0)?;
+//! let sim = vehicle_dynamics::Simulation::new(sc)?;
+//! let summary = run_scenario(&sim, &mut chain, Feed::default(), &mut [&mut scorer])?;
+//! println!("accuracy {:.3}", scorer.finish(summary).fused.classes.accuracy());
+//! # Ok(())
+//! # }
+//! ```
+
+pub mod chain;
+pub mod design;
+pub mod error;
+pub mod input;
+pub mod io;
+pub mod report;
+pub mod scenarios;
+pub mod schema;
+pub mod scores;
+pub mod sweep;
+pub mod train;
+
+pub use chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
+pub use design::{CreepForceFilter, CreepForceSmoother, EstimatorDesign, PriorChoice};
+pub use error::{Error, Result, ResultExt};

@@ -1,0 +1,317 @@
+//! Reports as values: the texts and CSV tables the binary prints or writes (the evaluation
+//! report, its summary / confusion / changes tables, the `run` report). Nothing here
+//! prints.
+
+use crate::scores::Outcome;
+use fusion::Calibration;
+use fusion::evaluate::{Evaluation, Scores};
+use std::fmt::Write as _;
+
+/// A number for CSV: shortest round-trip decimal, negative zero as 0, NaN as `NaN`.
+fn num(v: f64) -> String {
+    format!("{}", v + 0.0)
+}
+
+/// The summary as `metric,value` rows.
+pub fn summary_csv(e: &Evaluation) -> String {
+    let mut s = String::from("metric,value\n");
+    for (name, v) in e.summary() {
+        let _ = writeln!(s, "{name},{}", num(v));
+    }
+    s
+}
+
+/// The confusion matrix as CSV: one row per true class, one column per predicted class.
+pub fn confusion_csv(sc: &Scores) -> String {
+    let mut s = String::from("truth_condition");
+    for n in &sc.class_names {
+        let _ = write!(s, ",predicted_{n}");
+    }
+    s.push('\n');
+    for (n, row) in sc.class_names.iter().zip(&sc.confusion) {
+        s.push_str(n);
+        for c in row {
+            let _ = write!(s, ",{c}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The changes of truth (conditions, then the low-adhesion alarm) as CSV.
+pub fn changes_csv(e: &Evaluation) -> String {
+    let mut s = String::from(
+        "scale,from,to,time_s,distance_m,leading_entry_time_s,leading_entry_distance_m,detected,detection_time_s,delay_s,delay_from_leading_s\n",
+    );
+    for (scale, sc) in [("condition", &e.classes), ("low_alarm", &e.low_alarm)] {
+        for c in &sc.changes {
+            let (det, dt, d, dl) = match c.detection {
+                Some(d) => (
+                    1,
+                    num(d.start_time_s),
+                    num(d.delay_s),
+                    num(d.delay_from_leading_s),
+                ),
+                None => (0, String::new(), String::new(), String::new()),
+            };
+            let _ = writeln!(
+                s,
+                "{scale},{},{},{},{},{},{},{det},{dt},{d},{dl}",
+                sc.class_names[c.from],
+                sc.class_names[c.to],
+                num(c.time_s),
+                num(c.distance_m),
+                num(c.leading_entry_time_s),
+                num(c.leading_entry_distance_m),
+            );
+        }
+    }
+    s
+}
+
+fn fmt_opt(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        "n/a".to_string()
+    } else {
+        format!("{v:.digits$}")
+    }
+}
+
+/// The readable report.
+pub fn report(e: &Evaluation) -> String {
+    let mut s = String::new();
+    let c = &e.classes;
+    let p = e.params;
+    let _ = writeln!(
+        s,
+        "samples: {} ({} settling in the first {} s, {} transition, {} scored); a class must hold {} s",
+        e.samples,
+        e.settling_samples,
+        p.settle_s,
+        e.transition_samples,
+        c.scored_samples(),
+        p.min_alarm_s
+    );
+    let _ = writeln!(
+        s,
+        "accuracy over {} classes: {}",
+        c.class_names.len(),
+        fmt_opt(c.accuracy(), 4)
+    );
+    write_confusion(&mut s, c);
+    let (n, hit) = c.detected(None);
+    let _ = writeln!(
+        s,
+        "\nchanges of truth (all four wheelsets on the new condition; delay from that and from wheelset 1's entry):"
+    );
+    write_changes(&mut s, c);
+    let _ = writeln!(
+        s,
+        "detected {hit} of {n}; median delay {} s (from wheelset 1's entry {} s)",
+        fmt_opt(c.median_delay_s(None, false), 3),
+        fmt_opt(c.median_delay_s(None, true), 3)
+    );
+    let (fa, km) = c.false_alarms_on(|_| true);
+    let _ = writeln!(
+        s,
+        "false alarms at constant adhesion: {fa} over {km:.3} km scored = {} per km",
+        fmt_opt(c.false_alarms_per_km(|_| true), 3)
+    );
+    for f in &c.false_alarms {
+        let _ = writeln!(
+            s,
+            "  at {:.2} s ({:.1} m): {} as {} for {:.2} s",
+            f.start_time_s,
+            f.start_distance_m,
+            c.class_names[f.truth],
+            c.class_names[f.predicted],
+            f.duration_s
+        );
+    }
+
+    let b = &e.low_alarm;
+    let lows: Vec<&str> = c
+        .class_names
+        .iter()
+        .zip(&e.low_classes)
+        .filter(|(_, l)| **l)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    let highs: Vec<&str> = c
+        .class_names
+        .iter()
+        .zip(&e.low_classes)
+        .filter(|(_, l)| !**l)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    let _ = writeln!(
+        s,
+        "\nlow-adhesion alarm ({} against {}):",
+        lows.join(", "),
+        highs.join(", ")
+    );
+    let _ = writeln!(s, "accuracy: {}", fmt_opt(b.accuracy(), 4));
+    write_confusion(&mut s, b);
+    let (n, hit) = b.detected(Some(1));
+    let _ = writeln!(
+        s,
+        "entries into low adhesion: detected {hit} of {n} (rate {}); median delay {} s (from wheelset 1's entry {} s)",
+        fmt_opt(
+            if n > 0 {
+                hit as f64 / n as f64
+            } else {
+                f64::NAN
+            },
+            3
+        ),
+        fmt_opt(b.median_delay_s(Some(1), false), 3),
+        fmt_opt(b.median_delay_s(Some(1), true), 3)
+    );
+    let (fa, km) = b.false_alarms_on(|i| i == 0);
+    let _ = writeln!(
+        s,
+        "false low-adhesion alarms on {}: {fa} over {km:.3} km scored = {} per km",
+        highs.join("/"),
+        fmt_opt(b.false_alarms_per_km(|i| i == 0), 3)
+    );
+    let (dr, dkm) = b.false_alarms_on(|i| i == 1);
+    let _ = writeln!(
+        s,
+        "alarm dropouts on {}: {dr} over {dkm:.3} km scored",
+        lows.join("/")
+    );
+    s
+}
+
+fn write_confusion(s: &mut String, sc: &Scores) {
+    let width = sc
+        .class_names
+        .iter()
+        .map(String::len)
+        .max()
+        .unwrap_or(0)
+        .max(9);
+    let _ = write!(s, "{:<width$}", "truth \\ as");
+    for n in &sc.class_names {
+        let _ = write!(s, " {n:>width$}");
+    }
+    let _ = writeln!(s, " {:>width$}", "recall");
+    for ((n, row), r) in sc.class_names.iter().zip(&sc.confusion).zip(sc.recall()) {
+        let _ = write!(s, "{n:<width$}");
+        for v in row {
+            let _ = write!(s, " {v:>width$}");
+        }
+        let _ = writeln!(s, " {:>width$}", fmt_opt(r, 4));
+    }
+}
+
+fn write_changes(s: &mut String, sc: &Scores) {
+    if sc.changes.is_empty() {
+        let _ = writeln!(s, "  (none)");
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "  {:>9} {:>10} {:>10} {:>10} {:>9} {:>13}",
+        "time_s", "distance_m", "from", "to", "delay_s", "from_ws1_s"
+    );
+    for c in &sc.changes {
+        let (d, dl) = match c.detection {
+            Some(d) => (
+                format!("{:.3}", d.delay_s),
+                format!("{:.3}", d.delay_from_leading_s),
+            ),
+            None => ("missed".to_string(), "missed".to_string()),
+        };
+        let _ = writeln!(
+            s,
+            "  {:>9.2} {:>10.1} {:>10} {:>10} {:>9} {:>13}",
+            c.time_s, c.distance_m, sc.class_names[c.from], sc.class_names[c.to], d, dl
+        );
+    }
+}
+
+/// The per-channel estimator scores as CSV (`channel,r2,rms_true,rms_error`).
+pub fn r2_csv(o: &Outcome) -> String {
+    let names = crate::schema::channel_names();
+    let mut csv = String::from("channel,r2,rms_true,rms_error\n");
+    for (name, acc) in names.iter().zip(&o.r2) {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{}",
+            name,
+            acc.value(),
+            acc.rms_true(),
+            acc.rms_error()
+        );
+    }
+    csv
+}
+
+/// The report `run` prints: the estimator scores after `r2_settle_s`, the fused
+/// classification's evaluation report, and one line per method.
+pub fn run_report(o: &Outcome, calibration: &Calibration, r2_settle_s: f64) -> String {
+    let names = crate::schema::channel_names();
+    let mut so = String::new();
+    let _ = writeln!(
+        so,
+        "estimator scores after {r2_settle_s} s (R² = 1 − SSE/SST against the simulated truth):"
+    );
+    let _ = writeln!(
+        so,
+        "{:<18} {:>8} {:>12} {:>12}",
+        "channel", "R²", "rms true", "rms error"
+    );
+    for (k, (name, acc)) in names.iter().zip(&o.r2).enumerate() {
+        let unit = if k < 4 { "N" } else { "N·m" };
+        let _ = writeln!(
+            so,
+            "{:<18} {:>8.3} {:>10.0} {unit:<3} {:>8.0} {unit}",
+            name,
+            acc.value(),
+            acc.rms_true(),
+            acc.rms_error()
+        );
+    }
+    let _ = writeln!(so);
+    let in_rules = |w: bool| -> String {
+        let v: Vec<&str> = calibration
+            .methods
+            .iter()
+            .filter(|m| (m.weight > 0.0) == w && o.methods.iter().any(|(x, _)| *x == m.method))
+            .map(|m| m.method.name())
+            .collect();
+        v.join(", ")
+    };
+    let _ = writeln!(
+        so,
+        "classification (fuzzy fusion of {}; reported only: {}):",
+        in_rules(true),
+        in_rules(false)
+    );
+    so.push_str(&report(&o.fused));
+    let _ = writeln!(so);
+    let _ = writeln!(
+        so,
+        "{:<12} {:>9} {:>12} {:>16} {:>14}",
+        "method", "accuracy", "low alarm", "median delay s", "false/km"
+    );
+    let row = |so: &mut String, name: &str, e: &Evaluation| {
+        let s = e.summary();
+        let get = |k: &str| s.iter().find(|(n, _)| n == k).map_or(f64::NAN, |x| x.1);
+        let _ = writeln!(
+            so,
+            "{:<12} {:>8.1}% {:>11.1}% {:>16.2} {:>14.2}",
+            name,
+            100.0 * get("accuracy"),
+            100.0 * get("low_alarm_accuracy"),
+            get("median_delay_s"),
+            get("false_alarms_per_km")
+        );
+    };
+    row(&mut so, "fused", &o.fused);
+    for (m, e) in &o.methods {
+        row(&mut so, m.name(), e);
+    }
+    so
+}

@@ -1,0 +1,168 @@
+//! The built-in scenarios: the main job, the sweep grid's cases (including the random
+//! `patches` layout and random curved routes), and the constant-adhesion training runs.
+
+use crate::error::{Result, ResultExt as _};
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use vehicle_dynamics::scenario::Patch;
+use vehicle_dynamics::{IrregularityLevel, ScenarioFile, SensorPreset};
+
+/// The built-in main-job scenario (fixtures/scenarios/main-job.toml: 160 s at 30 m/s, dry
+/// with a wet, a low and a very-low patch).
+///
+/// # Errors
+/// Never for the bundled file (checked by a test).
+pub fn main_job() -> Result<ScenarioFile> {
+    ScenarioFile::from_toml_str(include_str!("../../../fixtures/scenarios/main-job.toml"))
+        .context("built-in main-job scenario")
+}
+
+/// Shortest duration of a `patches` case \[s\].
+pub const MIN_PATCHES_DURATION_S: f64 = 30.0;
+
+/// The random patch layout of a `patches` case: dry, then the other classes in a random
+/// order, each in one of three equal slots after the first 12 s, with a random start and
+/// a length of 50–90 % of a half slot.
+pub fn patch_layout(seed: u64, speed_mps: f64, duration_s: f64) -> Vec<Patch> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let mut order = ["wet", "low", "very-low"];
+    for i in (1..order.len()).rev() {
+        let j = ((unit() * (i + 1) as f64) as usize).min(i);
+        order.swap(i, j);
+    }
+    let start = 12.0;
+    let slot = (duration_s - start) / 3.0;
+    order
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let len = slot * 0.5 * (0.5 + 0.4 * unit());
+            let t0 = start + k as f64 * slot + (slot * 0.5 - len) * unit();
+            Patch {
+                start_m: t0 * speed_mps,
+                end_m: (t0 + len) * speed_mps,
+                condition: (*c).to_string(),
+            }
+        })
+        .collect()
+}
+
+/// The track a case runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Route {
+    /// Straight level track.
+    Straight,
+    /// A random curved route (`vehicle_dynamics::random_route`, default limits).
+    Curved,
+}
+
+impl Route {
+    /// The name used on the command line and in the summary.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Straight => "straight",
+            Self::Curved => "curved",
+        }
+    }
+
+    /// The route of that name.
+    ///
+    /// # Errors
+    /// A name other than `straight` or `curved`.
+    pub fn from_name(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "straight" => Ok(Route::Straight),
+            "curved" => Ok(Route::Curved),
+            _ => Err(format!("'{s}': use straight or curved")),
+        }
+    }
+}
+
+/// A constant-speed run on the bundled vehicle: what sweep cases and training runs share.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseSpec {
+    /// Adhesion condition, or `patches` (a random layout drawn from the seed).
+    pub condition: String,
+    /// Irregularity scale.
+    pub irregularity_scale: f64,
+    /// Irregularity level.
+    pub irregularity_level: IrregularityLevel,
+    /// Speed \[m/s\].
+    pub speed_mps: f64,
+    /// Seed (irregularity, sensor noise and errors, patch layout, route).
+    pub seed: u64,
+    /// Sensor error preset.
+    pub sensor_preset: SensorPreset,
+    /// Route.
+    pub route: Route,
+    /// Duration \[s\].
+    pub duration_s: f64,
+}
+
+impl CaseSpec {
+    /// The scenario file of the case.
+    pub fn scenario_file(&self) -> ScenarioFile {
+        let mut f = ScenarioFile {
+            duration_s: self.duration_s,
+            seed: self.seed,
+            ..ScenarioFile::default()
+        };
+        f.speed.constant_mps = Some(self.speed_mps);
+        if self.condition == "patches" {
+            f.adhesion.default = "dry".into();
+            f.adhesion.patches = patch_layout(self.seed, self.speed_mps, self.duration_s);
+        } else {
+            f.adhesion.default = self.condition.clone();
+        }
+        f.irregularity.scale = self.irregularity_scale;
+        f.irregularity.level = self.irregularity_level;
+        f.sensors.preset = self.sensor_preset;
+        if self.route == Route::Curved {
+            // The whole run and the vehicle behind the leading wheelset (≈ 19 m) plus a margin.
+            let length_m = self.speed_mps * self.duration_s + 100.0;
+            f.track.curves = vehicle_dynamics::random_route(
+                self.seed,
+                self.speed_mps,
+                length_m,
+                &vehicle_dynamics::RouteLimits::default(),
+            );
+        }
+        f
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// Every layout: three patches (wet, low, very-low once each), in order along the
+    /// track, none before 12 s or past the end, and the same layout for the same seed.
+    #[test]
+    fn patch_layouts_are_valid_and_deterministic() {
+        for seed in 0..200 {
+            let (v, d) = (25.0, 120.0);
+            let p = patch_layout(seed, v, d);
+            assert_eq!(p, patch_layout(seed, v, d));
+            let mut names: Vec<&str> = p.iter().map(|x| x.condition.as_str()).collect();
+            names.sort_unstable();
+            assert_eq!(names, ["low", "very-low", "wet"]);
+            let mut prev = 12.0 * v;
+            for x in &p {
+                assert!(
+                    x.start_m >= prev - 1e-9 && x.end_m > x.start_m,
+                    "{seed}: {p:?}"
+                );
+                assert!(x.end_m <= d * v, "{seed}: {p:?}");
+                prev = x.end_m;
+            }
+        }
+    }
+
+    #[test]
+    fn the_main_job_parses() {
+        let f = main_job().unwrap();
+        assert!(crate::io::resolve_scenario(f).is_ok());
+    }
+}

@@ -1,0 +1,181 @@
+//! The CSV layouts of the toolkit, in one place: the sensor/truth CSV of `simulate`, the
+//! estimates CSV, the adhesion CSV of `classify` (and the per-case files of `sweep`), and
+//! the sweep summary. Column names carry their unit suffix (SI); class names come from the
+//! calibration. Rows are formatted with Rust's shortest round-trip `Display` of `f64`
+//! (what every earlier file of the toolkit used; `+ 0.0` writes −0 as 0), one reusable
+//! line buffer per writer, nothing allocated per row. The sweep summary is also read back
+//! ([`crate::sweep::SummaryRow`], through the `csv` crate).
+
+use fusion::calibration::Method;
+use fusion::classifier::Classification;
+use fusion::indicators::INDICATOR_COLUMNS;
+use std::fmt::Write as _;
+use vehicle_dynamics::{Sample, sensor_column_names};
+
+/// Columns of the sensor CSV that the estimator reads (CSV order of
+/// `vehicle_dynamics::SensorReadings::values`).
+pub fn sensor_columns() -> Vec<String> {
+    sensor_column_names().iter().map(|s| s.to_string()).collect()
+}
+
+/// `ws1..4_<stem>` (e.g. `wheelset_columns("torque_yaw_est_nm")`).
+pub fn wheelset_columns(stem: &str) -> [String; 4] {
+    std::array::from_fn(|i| format!("ws{}_{stem}", i + 1))
+}
+
+/// The header of the simulate CSV (sensors and truth).
+pub fn simulate_header() -> Vec<String> {
+    let mut h = vec![
+        "time_s".to_string(),
+        "distance_m".into(),
+        "speed_mps".into(),
+    ];
+    h.extend(sensor_column_names());
+    for i in 1..=4 {
+        h.push(format!("ws{i}_force_lat_true_n"));
+    }
+    for i in 1..=4 {
+        h.push(format!("ws{i}_torque_yaw_true_nm"));
+    }
+    for (name, unit) in [
+        ("creep_force_lat_true", "n"),
+        ("flange_force_true", "n"),
+        ("irregularity", "m"),
+        ("lat_true", "m"),
+        ("yaw_true", "rad"),
+        ("lat_vel_true", "mps"),
+        ("yaw_rate_true", "radps"),
+    ] {
+        for i in 1..=4 {
+            h.push(format!("ws{i}_{name}_{unit}"));
+        }
+    }
+    for i in 1..=4 {
+        h.push(format!("ws{i}_adhesion_true"));
+    }
+    // Track geometry under each wheelset (appended last: the columns before are unchanged).
+    for (name, unit) in [("curvature", "1pm"), ("cant", "rad")] {
+        for i in 1..=4 {
+            h.push(format!("ws{i}_{name}_{unit}"));
+        }
+    }
+    h
+}
+
+/// Writes one sample as a simulate-CSV line into `line` (cleared first).
+pub fn format_simulate_row(s: &Sample, names: &[String], line: &mut String) {
+    line.clear();
+    let t = &s.truth;
+    let mut push = |v: f64| {
+        // `+ 0.0` writes negative zero as 0.
+        let _ = write!(line, "{},", v + 0.0);
+    };
+    push(s.time_s);
+    push(s.distance_m);
+    push(s.speed_mps);
+    for v in s.sensors.values() {
+        push(v);
+    }
+    for arr in [
+        &t.force_lat_n,
+        &t.torque_yaw_nm,
+        &t.creep_force_lat_n,
+        &t.flange_force_n,
+        &t.irregularity_m,
+        &t.lat_m,
+        &t.yaw_rad,
+        &t.lat_vel_mps,
+        &t.yaw_rate_radps,
+    ] {
+        for v in arr {
+            push(*v);
+        }
+    }
+    for idx in &t.adhesion {
+        line.push_str(&names[*idx]);
+        line.push(',');
+    }
+    for v in t.curvature_1pm.iter().chain(&t.cant_rad) {
+        let _ = write!(line, "{},", v + 0.0);
+    }
+    line.pop();
+    line.push('\n');
+}
+
+/// The estimates CSV header.
+pub fn estimates_header(pass: &[&str]) -> String {
+    let mut h = vec!["time_s".to_string()];
+    h.extend(pass.iter().map(|s| s.to_string()));
+    for i in 1..=4 {
+        h.push(format!("ws{i}_force_lat_est_n"));
+    }
+    for i in 1..=4 {
+        h.push(format!("ws{i}_torque_yaw_est_nm"));
+    }
+    h.join(",")
+}
+
+/// Channel names of the 8 estimates, in `Estimate::channels` order.
+pub fn channel_names() -> [String; 8] {
+    std::array::from_fn(|k| {
+        if k < 4 {
+            format!("ws{}_force_lat", k + 1)
+        } else {
+            format!("ws{}_torque_yaw", k - 3)
+        }
+    })
+}
+
+/// The adhesion CSV header for the methods of `Method::ALL` and the classes' IMM mode
+/// probabilities (`imm_p_<class>`).
+pub fn adhesion_header(classes: &[String]) -> String {
+    let mut h = vec![
+        "time_s".to_string(),
+        "distance_m".into(),
+        "speed_mps".into(),
+        "condition".into(),
+        "confidence".into(),
+        "crisp_class".into(),
+    ];
+    h.extend(INDICATOR_COLUMNS.iter().map(|s| s.to_string()));
+    h.extend(Method::ALL.iter().map(|m| format!("{}_coord", m.name())));
+    h.extend(classes.iter().map(|c| format!("imm_p_{c}")));
+    h.join(",")
+}
+
+/// Formats one adhesion CSV row (without the newline) into `line`.
+pub fn format_adhesion_row(
+    line: &mut String,
+    t: f64,
+    distance_m: f64,
+    speed_mps: f64,
+    classes: &[String],
+    c: &Classification,
+) {
+    line.clear();
+    let _ = write!(
+        line,
+        "{},{},{},{},{},{}",
+        t + 0.0,
+        distance_m + 0.0,
+        speed_mps + 0.0,
+        classes[c.condition],
+        c.confidence,
+        c.crisp
+    );
+    for v in c.indicators.values() {
+        let _ = write!(line, ",{v}");
+    }
+    for v in c.coordinates {
+        let _ = write!(line, ",{v}");
+    }
+    for v in &c.mode_probabilities {
+        let _ = write!(line, ",{v}");
+    }
+}
+
+/// Header of a per-case output of `sweep`: the adhesion CSV plus the condition under the
+/// leading wheelset (`truth_ws1`).
+pub fn case_output_header(classes: &[String]) -> String {
+    format!("{},truth_ws1", adhesion_header(classes))
+}

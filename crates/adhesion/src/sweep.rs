@@ -1,0 +1,527 @@
+//! The whole chain over a grid of cases, in parallel, with nothing lost.
+//!
+//! * Cases are routes × sensor presets × irregularity levels × conditions × irregularity
+//!   scales × speeds × seeds, enumerated in that nesting order (seed fastest); case k's
+//!   result depends only on its inputs (never on the thread count or order).
+//! * Rows are written in case order as soon as every earlier case has finished (a reorder
+//!   buffer), and flushed, so an interrupted sweep leaves a valid prefix
+//!   ([`completed_rows`] checks such a prefix for a resumed sweep).
+//! * A failing case records its error in its row (`status`) and the sweep goes on.
+//! * [`merge`] joins shard files back into case order.
+
+use crate::bail;
+use crate::chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
+use crate::design::EstimatorDesign;
+use crate::error::{Error, Result, ResultExt as _};
+use crate::io::{Output, OutputTarget};
+use crate::schema::{case_output_header, channel_names, format_adhesion_row};
+use crate::scenarios::{CaseSpec, Route};
+use crate::scores::{Outcome, Scorer, sample_truth};
+use fusion::calibration::Method;
+use fusion::{Calibration, EvaluateParams, Evaluation, ModeModels};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::Mutex;
+use vehicle_dynamics::{IrregularityLevel, Sample, Scenario, SensorPreset, Simulation};
+
+/// The grid and the options of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepPlan {
+    /// Adhesion conditions; `patches` is a random layout (see [`crate::scenarios`]).
+    pub conditions: Vec<String>,
+    /// Irregularity scales, each 0–10.
+    pub irregularity_scales: Vec<f64>,
+    /// Speeds \[m/s\].
+    pub speeds_mps: Vec<f64>,
+    /// Seeds.
+    pub seeds: Vec<u64>,
+    /// Irregularity levels.
+    pub irregularity_levels: Vec<IrregularityLevel>,
+    /// Sensor error presets.
+    pub sensor_presets: Vec<SensorPreset>,
+    /// Routes.
+    pub routes: Vec<Route>,
+    /// Duration of each case \[s\].
+    pub duration_s: f64,
+}
+
+/// One case of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// Index in the full grid.
+    pub index: usize,
+    /// The run.
+    pub spec: CaseSpec,
+}
+
+impl SweepPlan {
+    /// Checks the grid.
+    ///
+    /// # Errors
+    /// A scale outside 0–10; `patches` with a duration below
+    /// [`crate::scenarios::MIN_PATCHES_DURATION_S`].
+    pub fn check(&self) -> Result<()> {
+        for &s in &self.irregularity_scales {
+            if !(0.0..=10.0).contains(&s) {
+                bail!("--irregularity-scales: {s} is outside the accepted range [0, 10]");
+            }
+        }
+        let min = crate::scenarios::MIN_PATCHES_DURATION_S;
+        if self.conditions.iter().any(|c| c.trim() == "patches") && self.duration_s < min {
+            bail!(
+                "--conditions patches needs --duration ≥ {min} s (12 s of dry rail, then three slots with one patch each); got {} s",
+                self.duration_s
+            );
+        }
+        Ok(())
+    }
+
+    /// The grid, in case order (with one route, one preset and one level, the order of
+    /// the grid before these axes existed).
+    pub fn cases(&self) -> Vec<Case> {
+        let mut out = Vec::new();
+        for &route in &self.routes {
+            for &sensor_preset in &self.sensor_presets {
+                for &irregularity_level in &self.irregularity_levels {
+                    for c in &self.conditions {
+                        for &irregularity_scale in &self.irregularity_scales {
+                            for &speed_mps in &self.speeds_mps {
+                                for &seed in &self.seeds {
+                                    out.push(Case {
+                                        index: out.len(),
+                                        spec: CaseSpec {
+                                            condition: c.trim().to_string(),
+                                            irregularity_scale,
+                                            irregularity_level,
+                                            speed_mps,
+                                            seed,
+                                            sensor_preset,
+                                            route,
+                                            duration_s: self.duration_s,
+                                        },
+                                    });
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Everything a case needs besides its scenario, built once and shared by every case.
+#[derive(Clone)]
+pub struct ChainSetup {
+    /// Estimator gains.
+    pub gains: EstimatorDesign,
+    /// Calibration.
+    pub calibration: Arc<Calibration>,
+    /// Mode models (None: no IMM/bank).
+    pub modes: Option<Arc<ModeModels>>,
+    /// Track-data mode.
+    pub track: bool,
+    /// How the simulation feeds the chain.
+    pub feed: Feed,
+    /// Classification scoring parameters.
+    pub evaluate: EvaluateParams,
+    /// Settling time of the estimator's R² \[s\].
+    pub r2_settle_s: f64,
+}
+
+impl ChainSetup {
+    /// Simulates `sim`, runs the one chain on its sensor readings (sample by sample,
+    /// nothing stored) and scores it against the truth; with `rows`, also writes the
+    /// per-sample adhesion CSV (plus `truth_ws1`). The scenario's condition names must
+    /// be calibration classes.
+    ///
+    /// # Errors
+    /// The simulation's, the chain's, an unknown condition, a write error.
+    pub fn run(
+        &self,
+        sim: &Simulation<'_>,
+        scenario: &Scenario,
+        rows: Option<&mut dyn Write>,
+    ) -> Result<Outcome> {
+        let scenario_names = &scenario.adhesion.names;
+        let dt = 1.0 / scenario.sample_rate_hz;
+        let mut chain = Chain::classifying(
+            self.gains.filter(),
+            self.calibration.clone(),
+            dt,
+            self.track,
+            self.modes.clone(),
+        )?;
+        let used = chain
+            .classifier()
+            .map(|c| c.methods_used().collect::<Vec<_>>())
+            .unwrap_or_default();
+        let mut scorer = Scorer::new(
+            &self.calibration,
+            scenario_names,
+            used.into_iter(),
+            self.evaluate,
+            self.r2_settle_s,
+        )?;
+        let summary = match rows {
+            Some(w) => {
+                let mut writer = AdhesionWriter::new(w, &self.calibration.classes, scenario_names)?;
+                run_scenario(sim, &mut chain, self.feed, &mut [&mut writer, &mut scorer])?
+            }
+            None => run_scenario(sim, &mut chain, self.feed, &mut [&mut scorer])?,
+        };
+        Ok(scorer.finish(summary))
+    }
+}
+
+/// Writes the per-sample adhesion CSV of a simulated run (the `classify` columns plus the
+/// condition under the leading wheelset, `truth_ws1`).
+pub struct AdhesionWriter<'w> {
+    out: &'w mut dyn Write,
+    classes: Vec<String>,
+    scenario_names: Vec<String>,
+    map: Vec<Option<usize>>,
+    line: String,
+}
+
+impl<'w> AdhesionWriter<'w> {
+    /// Writes the header.
+    ///
+    /// # Errors
+    /// A write error.
+    pub fn new(out: &'w mut dyn Write, classes: &[String], scenario_names: &[String]) -> Result<Self> {
+        writeln!(out, "{}", case_output_header(classes))?;
+        Ok(Self {
+            out,
+            classes: classes.to_vec(),
+            scenario_names: scenario_names.to_vec(),
+            map: scenario_names
+                .iter()
+                .map(|n| classes.iter().position(|c| c == n))
+                .collect(),
+            line: String::with_capacity(512),
+        })
+    }
+}
+
+impl Observer for AdhesionWriter<'_> {
+    fn observe(&mut self, s: &Sample, out: &ChainOutput<'_>) -> Result<()> {
+        let (leading, _) = sample_truth(&self.map, &self.scenario_names, &self.classes, s)?;
+        let Some(c) = out.classification else {
+            bail!("the adhesion CSV needs a classifying chain");
+        };
+        format_adhesion_row(
+            &mut self.line,
+            s.time_s,
+            s.distance_m,
+            s.speed_mps,
+            &self.classes,
+            c,
+        );
+        self.line.push(',');
+        self.line.push_str(&self.classes[leading]);
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())?;
+        Ok(())
+    }
+}
+
+/// The sweep summary's layout for the calibration's classes.
+#[derive(Debug, Clone)]
+pub struct SummaryLayout {
+    classes: Vec<String>,
+}
+
+/// Case descriptors written just before `run_time_s`.
+const EXTRA_CASE_COLUMNS: [&str; 3] = ["irregularity_level", "sensor_preset", "route"];
+
+/// The fused classification's summary fields in a sweep row (names of
+/// `Evaluation::summary`).
+const FUSED_COLUMNS: [&str; 13] = [
+    "accuracy",
+    "low_alarm_accuracy",
+    "changes",
+    "changes_detected",
+    "median_delay_s",
+    "median_delay_from_leading_s",
+    "false_alarms_per_km",
+    "exposure_km",
+    "low_alarm_changes",
+    "low_alarm_detected",
+    "low_alarm_median_delay_s",
+    "low_alarm_false_alarms",
+    "low_alarm_exposure_km",
+];
+
+/// Index of the `status` column.
+pub const STATUS_COLUMN: usize = 6;
+
+fn get(e: &Evaluation, name: &str) -> f64 {
+    e.summary()
+        .iter()
+        .find(|(n, _)| n == name)
+        .map_or(f64::NAN, |x| x.1)
+}
+
+impl SummaryLayout {
+    /// The layout with confusion columns `n_<truth>_as_<class>` for `classes`.
+    pub fn new(classes: &[String]) -> Self {
+        Self {
+            classes: classes.to_vec(),
+        }
+    }
+
+    /// The column names.
+    pub fn columns(&self) -> Vec<String> {
+        let mut h = vec![
+            "case".to_string(),
+            "condition".into(),
+            "irregularity_scale".into(),
+            "speed_mps".into(),
+            "seed".into(),
+            "duration_s".into(),
+            "status".into(),
+        ];
+        h.extend(channel_names().iter().map(|c| format!("r2_{c}")));
+        h.push("flange_samples".into());
+        h.extend(FUSED_COLUMNS.iter().map(|c| c.to_string()));
+        h.extend(Method::ALL.iter().map(|m| format!("accuracy_{}", m.name())));
+        h.extend(
+            Method::ALL
+                .iter()
+                .map(|m| format!("low_alarm_accuracy_{}", m.name())),
+        );
+        for t in &self.classes {
+            for p in &self.classes {
+                h.push(format!("n_{t}_as_{p}"));
+            }
+        }
+        // Case descriptors added after the results so that the positions of the earlier
+        // columns stay as they were; the run time stays last.
+        h.extend(EXTRA_CASE_COLUMNS.iter().map(|c| c.to_string()));
+        h.push("run_time_s".into());
+        h
+    }
+
+    /// The header line (without newline).
+    pub fn header(&self) -> String {
+        self.columns().join(",")
+    }
+
+    /// Number of result cells after `status` (all but the 7 leading descriptors, the
+    /// extra descriptors and the run time).
+    fn result_cells(&self) -> usize {
+        self.columns().len() - 8 - EXTRA_CASE_COLUMNS.len()
+    }
+
+    fn outcome_cells(&self, o: &Outcome) -> Vec<String> {
+        let mut cells: Vec<String> = o.r2.iter().map(|r| format!("{}", r.value())).collect();
+        cells.push(o.summary.flange_samples.iter().sum::<usize>().to_string());
+        for c in FUSED_COLUMNS {
+            cells.push(format!("{}", get(&o.fused, c)));
+        }
+        for key in ["accuracy", "low_alarm_accuracy"] {
+            for m in Method::ALL {
+                let v = o
+                    .methods
+                    .iter()
+                    .find(|(x, _)| *x == m)
+                    .map_or(f64::NAN, |(_, e)| get(e, key));
+                cells.push(format!("{v}"));
+            }
+        }
+        let conf = &o.fused.classes.confusion;
+        for t in 0..self.classes.len() {
+            for p in 0..self.classes.len() {
+                let n = conf.get(t).and_then(|r| r.get(p)).copied().unwrap_or(0);
+                cells.push(n.to_string());
+            }
+        }
+        cells
+    }
+
+    /// The summary row of a case (with newline): its result, or its error in `status`
+    /// and empty result cells.
+    pub fn row(&self, case: &Case, result: &Result<Outcome>, run_time_s: f64) -> String {
+        let (status, rest) = match result {
+            Ok(o) => ("ok".to_string(), self.outcome_cells(o).join(",")),
+            Err(e) => {
+                let msg = chain_text(e).replace([',', '\n', '"'], ";");
+                (
+                    format!("error: {msg}"),
+                    vec![""; self.result_cells()].join(","),
+                )
+            }
+        };
+        let c = &case.spec;
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
+            case.index,
+            c.condition,
+            c.irregularity_scale,
+            c.speed_mps,
+            c.seed,
+            c.duration_s,
+            status,
+            rest,
+            c.irregularity_level.name(),
+            c.sensor_preset.name(),
+            c.route.name(),
+            run_time_s
+        )
+    }
+}
+
+/// An error and its sources joined by ": " (as `anyhow`'s `{:#}`).
+pub fn chain_text(e: &Error) -> String {
+    e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ")
+}
+
+/// Runs one case: simulate, chain, score; with `case_outputs`, also writes
+/// DIR/case-NNNNN.csv atomically.
+///
+/// # Errors
+/// Whatever stops the case (it becomes the row's status).
+pub fn run_case(case: &Case, setup: &ChainSetup, case_outputs: Option<&Path>) -> Result<Outcome> {
+    let resolved = crate::io::resolve_scenario(case.spec.scenario_file())?;
+    let sim = Simulation::new(&resolved.scenario).context("simulation")?;
+    let sc = &resolved.scenario;
+    match case_outputs {
+        Some(dir) => {
+            let mut sink = Output::open(&OutputTarget::File(case_output_path(dir, case.index)))?;
+            let o = setup.run(&sim, sc, Some(&mut sink))?;
+            sink.commit()?;
+            Ok(o)
+        }
+        None => setup.run(&sim, sc, None),
+    }
+}
+
+/// Runs `cases` on the current rayon pool and writes their rows to `out` in case order,
+/// each flushed as soon as every earlier case has finished; `progress` is called once per
+/// finished case. Returns the number of failed cases.
+///
+/// # Errors
+/// A write error on `out` (the cases still run; the first error is returned).
+pub fn run_cases(
+    cases: &[Case],
+    setup: &ChainSetup,
+    case_outputs: Option<&Path>,
+    out: &mut (dyn Write + Send),
+    progress: &(dyn Fn() + Sync),
+) -> Result<usize> {
+    let layout = SummaryLayout::new(&setup.calibration.classes);
+    let writer = Mutex::new((out, BTreeMap::<usize, String>::new(), 0usize));
+    let failed = std::sync::atomic::AtomicUsize::new(0);
+    let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    cases.par_iter().enumerate().for_each(|(pos, case)| {
+        let started = std::time::Instant::now();
+        let result = run_case(case, setup, case_outputs);
+        if result.is_err() {
+            failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        }
+        let row = layout.row(case, &result, started.elapsed().as_secs_f64());
+        if let Ok(mut g) = writer.lock() {
+            let (w, pending, next) = &mut *g;
+            pending.insert(pos, row);
+            while let Some(r) = pending.remove(next) {
+                if let Err(e) = w.write_all(r.as_bytes()).and_then(|()| w.flush())
+                    && let Ok(mut slot) = io_error.lock()
+                {
+                    slot.get_or_insert(e);
+                }
+                *next += 1;
+            }
+        }
+        progress();
+    });
+    if let Some(e) = io_error.into_inner().ok().flatten() {
+        return Err(e.into());
+    }
+    Ok(failed.into_inner())
+}
+
+/// The rows already complete in an interrupted summary `text` (from a file named `name`):
+/// their number, and the length of the complete part (a truncated last line is not).
+///
+/// # Errors
+/// Another header, a row that is not the expected case.
+pub fn completed_rows(name: &str, text: &str, header: &str, expected: &[Case]) -> Result<(usize, usize)> {
+    let complete = match text.rfind('\n') {
+        Some(i) => &text[..=i],
+        None => "",
+    };
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(complete.as_bytes());
+    let mut records = r.records();
+    match records.next() {
+        Some(Ok(h)) if h.iter().collect::<Vec<_>>().join(",") == header => {}
+        Some(_) => bail!("--resume: {name} has another header; it is not this sweep's output"),
+        None => bail!("--resume: {name} is empty"),
+    }
+    let mut n = 0;
+    for (k, rec) in records.enumerate() {
+        let idx: usize = rec
+            .ok()
+            .and_then(|r| r.get(0).and_then(|c| c.parse().ok()))
+            .with_context(|| format!("--resume: {name}: line {} has no case index", k + 2))?;
+        if expected.get(k).map(|c| c.index) != Some(idx) {
+            bail!(
+                "--resume: {name}: line {} is case {idx}, expected case {:?}; the grid or shard differs from the interrupted sweep",
+                k + 2,
+                expected.get(k).map(|c| c.index)
+            );
+        }
+        n += 1;
+    }
+    Ok((n, complete.len()))
+}
+
+/// Joins shard summaries (`(name, text)`): same header, no case twice, rows sorted by
+/// case index; the merged text.
+///
+/// # Errors
+/// A different header, a row without case index, a case in two inputs.
+pub fn merge(header: &str, inputs: &[(String, String)]) -> Result<String> {
+    let mut rows: BTreeMap<usize, String> = BTreeMap::new();
+    for (name, text) in inputs {
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let mut records = r.records();
+        match records.next() {
+            Some(Ok(h)) if h.iter().collect::<Vec<_>>().join(",") == header => {}
+            _ => bail!("{name}: not a sweep summary (header differs)"),
+        }
+        for (k, rec) in records.enumerate() {
+            let rec = rec.with_context(|| format!("{name}: line {}", k + 2))?;
+            let idx: usize = rec
+                .get(0)
+                .and_then(|c| c.parse().ok())
+                .with_context(|| format!("{name}: line {} has no case index", k + 2))?;
+            if rows.insert(idx, rec.iter().collect::<Vec<_>>().join(",")).is_some() {
+                bail!("{name}: case {idx} appears in more than one input");
+            }
+        }
+    }
+    let mut out = String::new();
+    out.push_str(header);
+    out.push('\n');
+    for r in rows.values() {
+        out.push_str(r);
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// Where sweep cases are written: the path of a case output file.
+pub fn case_output_path(dir: &Path, index: usize) -> PathBuf {
+    dir.join(format!("case-{index:05}.csv"))
+}
