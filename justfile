@@ -5,6 +5,7 @@ set shell := ["bash", "-euo", "pipefail", "-c"]
 
 cli := "cargo run --release -q -p adhesion-cli --"
 fig := "cargo run --release -q -p adhesion-figures --bin figures --"
+study := "cargo run --release -p adhesion-studies --bin"
 out := "out/figures"
 
 # List the recipes.
@@ -156,3 +157,37 @@ accept-real:
         --seeds 1..2 --duration 120 --sensor-presets ideal,tactical,mems --routes curved --route-geometry \
         --irregularity-levels low,high --quiet --output out/heldout-geometry.csv
     {{cli}} summarize --input out/heldout-geometry.csv --output out/heldout-geometry.md
+
+# Studies (crate studies/, not product code; options in each file's header and studies/README.md).
+
+# Coupled force prior per condition vs pooled, lag, weighting (env SPEED=30, TSEEDS=1,6,7).
+study-prior:
+    {{study}} prior_study
+
+# Higher-order learned priors, not merged (env VARIANT, SPEEDS, LAGDIST, LAG, TSEEDS, TSCALES, EIGFLOOR, QSCALE, VARMATCH, NEGFIX, QMODE).
+study-prior2:
+    {{study}} prior2_study
+
+# Per-channel Gauss-Markov grid per design speed (env SEED=2, SPEEDS, TAUS, LEADS, TRAILS, TORQUES, TQRATIOS, SMOOTHER).
+study-schedule-scan:
+    {{study}} schedule_scan
+
+# R² of the estimator over conditions x speeds x irregularity x noise (Markdown table, docs/estimator.md).
+study-r2-table:
+    {{study}} r2_table
+
+# Force R² with and without the sensor-bias states, ideal and MEMS-like sensors.
+study-bias:
+    {{study}} bias_study
+
+# Largest real eigenvalue part over speed on straight track (optional vehicle TOML, else the bundled Mk3).
+study-stability *vehicle:
+    {{study}} stability_scan -- {{vehicle}}
+
+# Linear stability about the steady curving state (RADIUS_M, CANT_MM; default 1000 m, 100 mm).
+study-curving-stability radius="1000" cant="100":
+    {{study}} curving_stability_scan -- {{radius}} {{cant}}
+
+# Mode-tracker accuracy and step delays (args: quick, slopes=..., floor=..., cap=..., sojourn=...; env MODES_DEBUG=1).
+study-modes-table *args:
+    {{study}} modes_table -- {{args}}

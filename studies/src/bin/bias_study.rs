@@ -1,7 +1,7 @@
 //! Sensor-bias states: force R² with and without them, on ideal sensors and with
 //! injected MEMS-like errors; bias convergence; pass band; convergence period.
 //!
-//! `cargo run --release -p estimator --example bias_study`
+//! Run: `just study-bias` (or `cargo run --release -p adhesion-studies --bin bias_study`).
 //!
 //! Each case: seeded 40 s run (seed 1; the bundled priors are fitted on seeds 2–3),
 //! R² over 10–40 s (after the initial-convergence period). Estimator: the bundled

@@ -6,8 +6,9 @@
 //! eigenvalues. The straight-track column is the same computation with κ = φ = 0 (it
 //! reproduces `stability_scan`, whose creep slope is the Polach initial slope).
 //!
-//! Run: `cargo run --release -p vehicle-dynamics --example curving_stability_scan [RADIUS_M CANT_MM]`
-//! (default 1000 m, 100 mm).
+//! Run: `just study-curving-stability [RADIUS_M CANT_MM]`
+//! (or `cargo run --release -p adhesion-studies --bin curving_stability_scan [-- RADIUS_M CANT_MM]`;
+//! default 1000 m, 100 mm).
 use contact_model::{CreepLaw, Preset};
 use nalgebra::{DMatrix, DVector};
 use vehicle_dynamics::model::ws_lat;

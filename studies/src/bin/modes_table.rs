@@ -7,7 +7,8 @@
 //! scale 1, seed 1, `step_at_s = 20`; delay = time from the step (leading wheelset) until
 //! the output equals the new condition and stays so for at least 1 s.
 //!
-//! Run: `cargo run --release -p fusion --example modes_table [quick]`
+//! Run: `just study-modes-table [quick]`
+//! (or `cargo run --release -p adhesion-studies --bin modes_table [-- quick]`).
 //! (`quick`: 30 m/s, scale 1, seed 1 only).
 //! Options: `slopes=dry:0.7,wet:0.2,...` (the models' slope factors), `floor=1e-3`
 //! (IMM probability floor), `cap=42` (bank energy cap, `inf` for none), `sojourn=20`

@@ -23,6 +23,9 @@
 //!   `[f; central first difference]`, both at lag `h`; `Q` on the derivative block
 //!   only, from the stationary Lyapunov equation with the empirical covariance.
 //!
+//! Run: `VARIANT=var2 LAGDIST=1.2 just study-prior2`
+//! (or `VARIANT=var2 LAGDIST=1.2 cargo run --release -p adhesion-studies --bin prior2_study`).
+//!
 //! Environment: `VARIANT` (gm1), `SPEEDS` (30) \[m/s\], `LAGDIST` (1.5) \[m\] (the lag in
 //! samples is `round(LAGDIST / (v Ts))`, 10 at 30 m/s) or `LAG` (samples, overrides),
 //! `TSEEDS` (1), `TSCALES` (1), `EIGFLOOR` (1e-6, PSD floor relative to the largest

@@ -2,7 +2,8 @@
 //! priors fitted per adhesion condition and pooled, cross-evaluated; the lag distance and
 //! the run weighting of the pooled fit.
 //!
-//! `CARGO_TARGET_DIR=/work/target-estimator cargo run --release -p estimator --example prior_study`
+//! Run: `just study-prior` (or `cargo run --release -p adhesion-studies --bin prior_study`);
+//! `SPEED=20 TSEEDS=1 just study-prior` for the options below.
 //!
 //! Training: seeds 2–3, 60 s, 30 m/s (or `SPEED`), irregularity ×1. Test: seeds 1, 6, 7
 //! (`TSEEDS`), 30 s, first 2 s discarded. Prints the minimum R² over the 8 channels of the

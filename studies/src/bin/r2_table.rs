@@ -1,7 +1,7 @@
 //! R² of the estimator against the simulation's truth over conditions × speeds ×
 //! irregularity scales × sensor-noise levels; prints a Markdown table.
 //!
-//! `CARGO_TARGET_DIR=/work/target-estimator cargo run --release -p estimator --example r2_table`
+//! Run: `just study-r2-table` (or `cargo run --release -p adhesion-studies --bin r2_table`).
 //!
 //! Each case: seeded 30 s run (seed 1; the bundled priors are fitted on seeds 2–3), first
 //! 2 s discarded (filter settling); the sensor noise of the tuning is set to the simulated

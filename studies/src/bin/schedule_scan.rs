@@ -3,7 +3,8 @@
 //! × irregularity ×0.5/×1/×2, default noise), the causal filter's minimum R² over the 8
 //! channels of each run.
 //!
-//! `SEED=2 SPEEDS=20,25,30,40,50 CARGO_TARGET_DIR=/work/target-estimator cargo run --release -p estimator --example schedule_scan`
+//! Run: `SEED=2 SPEEDS=20,25,30,40,50 just study-schedule-scan`
+//! (or `SEED=2 SPEEDS=20,25,30,40,50 cargo run --release -p adhesion-studies --bin schedule_scan`).
 //!
 //! Grids by `TAUS`, `LEADS`, `TRAILS`, `TORQUES`, `TQRATIOS` (leading/trailing torque
 //! prior ratio) (comma lists; defaults: the scan in docs/estimator.md); `SMOOTHER=1` adds

@@ -1,6 +1,7 @@
 //! Prints the largest real part of the linearised Mk3's eigenvalues over speed for each
 //! adhesion condition's linearised creep ((k_A + k_S)/2 × Kalker).
-//! Run: `cargo run -p vehicle-dynamics --example stability_scan [vehicle.toml]`
+//! Run: `just study-stability [vehicle.toml]`
+//! (or `cargo run --release -p adhesion-studies --bin stability_scan [-- vehicle.toml]`).
 use contact_model::Preset;
 use vehicle_dynamics::{Vehicle, VehicleParams};
 
