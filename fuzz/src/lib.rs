@@ -7,10 +7,8 @@
 use std::io::Cursor;
 use std::sync::{Arc, OnceLock};
 
-/// The CLI's CSV reader, compiled in from its source (adhesion-cli is a binary crate).
-#[allow(dead_code, missing_docs)]
-#[path = "../../crates/adhesion-cli/src/table.rs"]
-pub mod table;
+/// The toolkit's CSV reader and input checks, from the library every command uses.
+use adhesion::{input, io as table};
 
 use contact_model::AdhesionSet;
 use estimator::{
@@ -20,7 +18,7 @@ use estimator::{
 };
 use vehicle_dynamics::{Scenario, ScenarioFile, TrackProfile, Vehicle, VehicleParams};
 
-fn reader(data: &[u8], wanted: &[&str]) -> anyhow::Result<table::ColumnReader> {
+fn reader(data: &[u8], wanted: &[&str]) -> adhesion::Result<table::ColumnReader> {
     table::ColumnReader::from_reader(
         Box::new(Cursor::new(data.to_vec())),
         "fuzz input".to_string(),
@@ -57,7 +55,7 @@ pub fn csv_table(data: &[u8]) {
         time.push(row[0]);
         lines.push(line);
     }
-    if let Ok(dt) = table::uniform_interval("fuzz input", &time, &lines) {
+    if let Ok(dt) = input::uniform_interval("fuzz input", &time, &lines) {
         assert!(dt.is_finite() && dt > 0.0);
     }
 }

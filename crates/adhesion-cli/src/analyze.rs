@@ -10,9 +10,9 @@
 //! `docs/cli-analyze.md`.
 
 use crate::args::{float_above, float_in};
-use adhesion::io::{Output, OutputTarget};
 use adhesion::input::uniform_interval;
 use adhesion::io::{ColumnReader, Columns};
+use adhesion::io::{Output, OutputTarget};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use postproc::PostprocError;
@@ -533,7 +533,11 @@ impl Table {
 
     /// The uniform sample interval of column `i` (the time column), s.
     fn interval(&self, i: usize) -> Result<f64> {
-        Ok(uniform_interval(&self.source, &self.cols.data[i], &self.cols.lines)?)
+        Ok(uniform_interval(
+            &self.source,
+            &self.cols.data[i],
+            &self.cols.lines,
+        )?)
     }
 
     /// "line L, time_s = T s" of sample `k`, for messages.

@@ -17,9 +17,9 @@ use adhesion::schema::{adhesion_header, format_adhesion_row};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use std::fmt::Write as _;
-use std::sync::Arc;
 use std::io::Write as _;
 use std::path::PathBuf;
+use std::sync::Arc;
 use vehicle_dynamics::sensor_column_names;
 
 /// Arguments of `classify`.

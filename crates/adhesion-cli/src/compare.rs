@@ -12,8 +12,8 @@
 //! over the columns, what the regions are found on).
 
 use crate::args::{float_above, float_in};
-use adhesion::io::{Output, OutputTarget};
 use adhesion::io::ColumnReader;
+use adhesion::io::{Output, OutputTarget};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use fusion::FusionError;

@@ -71,7 +71,6 @@ fn class_of(names: &[String], text: &str) -> Option<usize> {
     names.iter().position(|n| n == text)
 }
 
-
 /// Runs the command.
 pub fn run(args: &EvaluateArgs) -> Result<()> {
     if args.input == "-" && args.truth == "-" {

@@ -14,10 +14,10 @@
 //! `fixtures/estimator/default.toml` are this command's output with its defaults
 //! (`just fit-prior`; a test checks that they are reproduced exactly).
 
-use adhesion::io::{Output, OutputTarget};
 use crate::args::{SeedList, parse_seeds};
 use adhesion::input::uniform_interval;
 use adhesion::io::Columns;
+use adhesion::io::{Output, OutputTarget};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use estimator::{CoupledPrior, CoupledPriorFit, PriorFitOptions, RunWeighting, fit_coupled_prior};

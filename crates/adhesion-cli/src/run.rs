@@ -10,9 +10,9 @@
 
 use crate::args::ClassifyOptions;
 use crate::scenario_args::SimulateArgs;
+use adhesion::Feed;
 use adhesion::io::{Output, OutputTarget};
 use adhesion::sweep::ChainSetup;
-use adhesion::Feed;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
@@ -98,7 +98,11 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let modes = if args.classify.no_imm {
         None
     } else {
-        Some(adhesion::chain::mode_models(&calibration.classes, &vehicle, dt)?)
+        Some(adhesion::chain::mode_models(
+            &calibration.classes,
+            &vehicle,
+            dt,
+        )?)
     };
     let setup = ChainSetup {
         gains,

@@ -294,4 +294,3 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
         None => Ok(resolve_scenario(file)?),
     }
 }
-

@@ -6,10 +6,10 @@
 //! the cases with index ≡ K − 1 (mod N); `merge` joins shard files back into case order.
 
 use crate::args::{ClassifyOptions, SeedList};
+use adhesion::Feed;
 use adhesion::io::{Output, OutputTarget};
 use adhesion::scenarios::Route;
 use adhesion::sweep::{Case, ChainSetup, SummaryLayout, SweepPlan};
-use adhesion::Feed;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
@@ -133,7 +133,7 @@ fn completed_rows(path: &PathBuf, header: &str, expected: &[Case]) -> Result<usi
         // Atomically: a failure here leaves the interrupted file as it was.
         let rewrite = || -> adhesion::Result<()> {
             let mut o = Output::open(&OutputTarget::File(path.clone()))?;
-            o.write_all(text[..complete].as_bytes())?;
+            o.write_all(&text.as_bytes()[..complete])?;
             o.commit()
         };
         rewrite().with_context(|| format!("--resume: cannot rewrite {name}"))?;

@@ -18,7 +18,9 @@ use crate::design::CreepForceFilter;
 use crate::error::{Result, ResultExt as _};
 use estimator::Estimate;
 use fusion::indicators::{IndicatorBank, IndicatorParams, Indicators};
-use fusion::{Calibration, Classification, Classifier, ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig};
+use fusion::{
+    Calibration, Classification, Classifier, ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig,
+};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use vehicle_dynamics::{Sample, Simulation, SimulationSummary, TrackProfile, Vehicle};
@@ -77,6 +79,9 @@ impl Track {
 
 /// What follows the indicators: the classifier (use), or nothing (training, when the
 /// calibration is what is being made).
+// One stage per chain, never stored in bulk: boxing the larger variant would only add an
+// indirection per sample.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 enum Stage {
     /// The classifier owns the indicator bank it classifies.
@@ -127,7 +132,12 @@ impl Chain {
     ) -> Result<Self> {
         let classifier =
             Classifier::new(calibration, dt_s, track, modes.is_some()).context("classifier")?;
-        Ok(Self::with_stage(filter, Stage::Classify(classifier), track, modes))
+        Ok(Self::with_stage(
+            filter,
+            Stage::Classify(classifier),
+            track,
+            modes,
+        ))
     }
 
     /// The training chain: the same estimator, hold, indicators (with `params`, those the
@@ -143,7 +153,12 @@ impl Chain {
         modes: Option<Arc<ModeModels>>,
     ) -> Result<Self> {
         let bank = IndicatorBank::new(params, dt_s)?;
-        Ok(Self::with_stage(filter, Stage::Indicators(bank), true, modes))
+        Ok(Self::with_stage(
+            filter,
+            Stage::Indicators(bank),
+            true,
+            modes,
+        ))
     }
 
     fn with_stage(
@@ -191,7 +206,7 @@ impl Chain {
         self.estimate = self.filter.update(sensors, speed_mps);
         hold(&mut self.acc_hold, &sensors[0..4]);
         hold(&mut self.gyro_hold, &sensors[4..8]);
-        let modes = self.modes.as_mut().map(|m| &*m.update(sensors, speed_mps));
+        let modes = self.modes.as_mut().map(|m| m.update(sensors, speed_mps));
         let torque = self.estimate.torque_yaw_nm;
         let alignment = alignment_m.filter(|_| self.track);
         let (indicators, classification) = push_stage(
@@ -253,7 +268,14 @@ fn push_stage<'a>(
 ) -> (&'a Indicators, Option<&'a Classification>) {
     match stage {
         Stage::Classify(c) => {
-            let out = c.push(torque_nm, acc_mps2, gyro_radps, speed_mps, alignment_m, modes);
+            let out = c.push(
+                torque_nm,
+                acc_mps2,
+                gyro_radps,
+                speed_mps,
+                alignment_m,
+                modes,
+            );
             (&out.indicators, Some(out))
         }
         Stage::Indicators(b) => (

@@ -66,7 +66,6 @@ pub fn uniform_interval(name: &str, time: &[f64], lines: &[u64]) -> Result<f64> 
     Ok(dt)
 }
 
-
 /// Refuses a speed the indicators cannot use (1–100 m/s); `what` names the source and
 /// line.
 ///

@@ -20,10 +20,10 @@ pub use reader::{
 };
 
 use crate::error::{Result, ResultExt as _};
+use contact_model::AdhesionSet;
 use estimator::{EstimatorTuning, SpeedSchedule};
 use fusion::Calibration;
 use std::path::Path;
-use contact_model::AdhesionSet;
 use vehicle_dynamics::{Scenario, ScenarioFile, Vehicle, VehicleParams};
 
 /// Reads a text file; the error names it as `what` ("vehicle file", …).

@@ -15,7 +15,10 @@ use vehicle_dynamics::{Sample, sensor_column_names};
 /// Columns of the sensor CSV that the estimator reads (CSV order of
 /// `vehicle_dynamics::SensorReadings::values`).
 pub fn sensor_columns() -> Vec<String> {
-    sensor_column_names().iter().map(|s| s.to_string()).collect()
+    sensor_column_names()
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
 }
 
 /// `ws1..4_<stem>` (e.g. `wheelset_columns("torque_yaw_est_nm")`).

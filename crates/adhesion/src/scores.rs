@@ -8,9 +8,9 @@ use crate::bail;
 use crate::chain::{ChainOutput, Observer};
 use crate::error::{Result, ResultExt as _};
 use crate::io::ColumnReader;
+use fusion::Calibration;
 use fusion::calibration::Method;
 use fusion::evaluate::{EvaluateParams, Evaluation, Evaluator, Truth};
-use fusion::Calibration;
 use std::sync::Arc;
 use vehicle_dynamics::{Sample, SimulationSummary};
 

@@ -14,8 +14,8 @@ use crate::chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
 use crate::design::EstimatorDesign;
 use crate::error::{Error, Result, ResultExt as _};
 use crate::io::{Output, OutputTarget};
-use crate::schema::{case_output_header, channel_names, format_adhesion_row};
 use crate::scenarios::{CaseSpec, Route};
+use crate::schema::{case_output_header, channel_names, format_adhesion_row};
 use crate::scores::{Outcome, Scorer, sample_truth};
 use fusion::calibration::Method;
 use fusion::{Calibration, EvaluateParams, Evaluation, ModeModels};
@@ -193,7 +193,11 @@ impl<'w> AdhesionWriter<'w> {
     ///
     /// # Errors
     /// A write error.
-    pub fn new(out: &'w mut dyn Write, classes: &[String], scenario_names: &[String]) -> Result<Self> {
+    pub fn new(
+        out: &'w mut dyn Write,
+        classes: &[String],
+        scenario_names: &[String],
+    ) -> Result<Self> {
         writeln!(out, "{}", case_output_header(classes))?;
         Ok(Self {
             out,
@@ -378,7 +382,10 @@ impl SummaryLayout {
 
 /// An error and its sources joined by ": " (as `anyhow`'s `{:#}`).
 pub fn chain_text(e: &Error) -> String {
-    e.chain().map(|c| c.to_string()).collect::<Vec<_>>().join(": ")
+    e.chain()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
 }
 
 /// Runs one case: simulate, chain, score; with `case_outputs`, also writes
@@ -450,7 +457,12 @@ pub fn run_cases(
 ///
 /// # Errors
 /// Another header, a row that is not the expected case.
-pub fn completed_rows(name: &str, text: &str, header: &str, expected: &[Case]) -> Result<(usize, usize)> {
+pub fn completed_rows(
+    name: &str,
+    text: &str,
+    header: &str,
+    expected: &[Case],
+) -> Result<(usize, usize)> {
     let complete = match text.rfind('\n') {
         Some(i) => &text[..=i],
         None => "",
@@ -506,7 +518,10 @@ pub fn merge(header: &str, inputs: &[(String, String)]) -> Result<String> {
                 .get(0)
                 .and_then(|c| c.parse().ok())
                 .with_context(|| format!("{name}: line {} has no case index", k + 2))?;
-            if rows.insert(idx, rec.iter().collect::<Vec<_>>().join(",")).is_some() {
+            if rows
+                .insert(idx, rec.iter().collect::<Vec<_>>().join(","))
+                .is_some()
+            {
                 bail!("{name}: case {idx} appears in more than one input");
             }
         }

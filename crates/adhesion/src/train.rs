@@ -153,7 +153,10 @@ impl CalibrationPlan {
                     for &speed in &self.speeds_mps {
                         for &scale in &self.irregularity_scales {
                             for &seed in &self.seeds {
-                                cases.push((class, self.case(class, speed, scale, level, preset, seed)));
+                                cases.push((
+                                    class,
+                                    self.case(class, speed, scale, level, preset, seed),
+                                ));
                             }
                         }
                     }
@@ -318,7 +321,8 @@ impl CalibrationPlan {
             min_accuracy: self.min_accuracy,
             select_rules: self.select_rules,
         };
-        let calibration = Calibration::fit(&samples, &settings).context("fitting the calibration")?;
+        let calibration =
+            Calibration::fit(&samples, &settings).context("fitting the calibration")?;
         Ok(CalibrationFit {
             calibration,
             samples: samples.len(),
