@@ -8,6 +8,10 @@
 //! only this binary does, and it returns a non-zero exit status with a message naming the
 //! bad value or file on every error.
 
+// The doc comments of the clap argument structs are the `--help` texts, where `[m/s]` is a
+// unit, not a link: escaping it would put backslashes into the help.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 mod analyze;
 mod args;
 mod calibrate;

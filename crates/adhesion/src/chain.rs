@@ -11,7 +11,7 @@
 //! [`run_scenario`] is the executor of an executor/observer pair (argmin's shape): it
 //! steps the simulation, feeds each sample's sensor readings (never the truth) to the
 //! chain, and hands the sample and the chain's output to every [`Observer`] — scoring
-//! ([`crate::scores::Scorer`]), per-case CSV rows ([`crate::schema::AdhesionWriter`]),
+//! ([`crate::scores::Scorer`]), per-case CSV rows ([`crate::sweep::AdhesionWriter`]),
 //! training samples ([`crate::train::TrainingCollector`]).
 
 use crate::design::CreepForceFilter;

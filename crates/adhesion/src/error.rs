@@ -78,26 +78,58 @@ impl Error {
         })
     }
 
+    /// The first error of type `E` in this chain: behind the contexts, inside the
+    /// transparent variants (whose error is not a separate link of
+    /// [`std::error::Error::source`]) and down that error's own sources.
+    pub fn find<E: std::error::Error + 'static>(&self) -> Option<&E> {
+        let mut cur = self;
+        let inner: &(dyn std::error::Error + 'static) = loop {
+            match cur {
+                Self::Context { source, .. } => cur = source,
+                Self::Invalid(_) => return None,
+                Self::Io(e) => break e,
+                Self::Csv(e) => break e,
+                Self::TomlRead(e) => break e,
+                Self::TomlWrite(e) => break e,
+                Self::Contact(e) => break e,
+                Self::Vehicle(e) => break e,
+                Self::Estimator(e) => break e,
+                Self::Postproc(e) => break e,
+                Self::Fusion(e) => break e,
+            }
+        };
+        let mut next = Some(inner);
+        while let Some(e) = next {
+            if let Some(t) = e.downcast_ref::<E>() {
+                return Some(t);
+            }
+            next = e.source();
+        }
+        None
+    }
+
     /// True when the chain ends in a closed pipe (the reader went away): a command-line
     /// front end then ends quietly with success, like other Unix tools.
     pub fn is_broken_pipe(&self) -> bool {
-        self.chain().any(is_broken_pipe_link)
+        let pipe = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
+        self.find::<std::io::Error>().is_some_and(pipe)
+            || self
+                .find::<csv::Error>()
+                .is_some_and(|c| matches!(c.kind(), csv::ErrorKind::Io(io) if pipe(io)))
     }
 }
 
-/// True when one error of a chain is a closed pipe: an `io::Error` of that kind, a CSV
-/// error around one, or this crate's [`Error::Io`] / [`Error::Csv`] holding one (they are
-/// transparent, so the `io::Error` is not a separate link of the chain).
+/// True when one link of an error chain (e.g. `anyhow::Error::chain` in a front end) is a
+/// closed pipe: an `io::Error` of that kind, a CSV error around one, or this crate's
+/// [`Error`] (also boxed, as the source of a context) whose chain ends in one.
 pub fn is_broken_pipe_link(e: &(dyn std::error::Error + 'static)) -> bool {
-    let io_pipe = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
-    let csv_pipe = |c: &csv::Error| matches!(c.kind(), csv::ErrorKind::Io(io) if io_pipe(io));
-    e.downcast_ref::<std::io::Error>().is_some_and(io_pipe)
-        || e.downcast_ref::<csv::Error>().is_some_and(csv_pipe)
-        || e.downcast_ref::<Error>().is_some_and(|x| match x {
-            Error::Io(io) => io_pipe(io),
-            Error::Csv(c) => csv_pipe(c),
-            _ => false,
-        })
+    let pipe = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
+    e.downcast_ref::<std::io::Error>().is_some_and(pipe)
+        || e.downcast_ref::<csv::Error>()
+            .is_some_and(|c| matches!(c.kind(), csv::ErrorKind::Io(io) if pipe(io)))
+        || e.downcast_ref::<Error>().is_some_and(Error::is_broken_pipe)
+        || e.downcast_ref::<Box<Error>>()
+            .is_some_and(|b| b.is_broken_pipe())
 }
 
 /// `context` / `with_context` on results and options (as `anyhow::Context`), producing
@@ -148,6 +180,11 @@ macro_rules! invalid {
 mod tests {
     use super::*;
 
+    /// The links `anyhow::Error::chain` yields for an error converted from ours.
+    fn anyhow_like_chain(e: &Error) -> Vec<&(dyn std::error::Error + 'static)> {
+        e.chain().collect()
+    }
+
     #[test]
     fn context_keeps_the_source_and_its_kind() {
         let io = std::io::Error::new(std::io::ErrorKind::BrokenPipe, "pipe closed");
@@ -158,8 +195,18 @@ mod tests {
         assert!(e.is_broken_pipe());
         let toml_err = toml::from_str::<toml::Table>("x = ").unwrap_err();
         let e = Error::from(toml_err).context("in calibration file c.toml");
-        let inner = e.chain().nth(1).unwrap();
-        assert!(inner.downcast_ref::<toml::de::Error>().is_some());
+        assert!(e.find::<toml::de::Error>().is_some());
+        assert!(e.find::<std::io::Error>().is_none());
         assert!(!e.is_broken_pipe());
+        // Through anyhow, as the binary sees it.
+        let a = anyhow_like_chain(&e);
+        assert!(!a.iter().any(|l| is_broken_pipe_link(*l)));
+        let io = std::io::Error::new(std::io::ErrorKind::BrokenPipe, "closed");
+        let e = Error::from(io).context("a").context("b");
+        assert!(
+            anyhow_like_chain(&e)
+                .iter()
+                .any(|l| is_broken_pipe_link(*l))
+        );
     }
 }

@@ -12,6 +12,7 @@
 //! | [`scenarios`] | the main job, sweep cases, training runs |
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
 //! | [`report`] | reports and tables as values |
+//! | [`stream`] | estimate and classify CSV input row by row |
 //! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
 //! | [`train`] | calibration from training runs |
 //! | [`schema`] | every CSV layout |
@@ -19,23 +20,12 @@
 //! | [`io`] | the CSV reader, atomic output, TOML loaders (the only module touching files) |
 //! | [`error`] | the one error type |
 //!
+//! The shortest use — simulate the main job, run the chain sample by sample, score it —
+//! is `examples/pipeline.rs` (`cargo run --release -p adhesion --example pipeline`; the
+//! test `the_example_classifies_the_main_job_like_run` runs it):
+//!
 //! ```no_run
-//! # fn main() -> adhesion::Result<()> {
-//! use adhesion::{Chain, Feed, io, run_scenario, scores::Scorer};
-//! use std::sync::Arc;
-//! let resolved = io::resolve_scenario(adhesion::scenarios::main_job()?)?;
-//! let sc = &resolved.scenario;
-//! let dt = 1.0 / sc.sample_rate_hz;
-//! let cal = Arc::new(io::load_calibration(None)?);
-//! let gains = crate::design::bundled_design(false, dt)?;
-//! let mut chain = Chain::classifying(gains.filter(), cal.clone(), dt, false, None)?;
-//! let used = chain.classifier().map(|c| c.methods_used().collect::<Vec<_>>()).unwrap_or_default();
-//! let mut scorer = Scorer::new(&cal, &sc.adhesion.names, used.into_iter(), Default::default(), 2.0)?;
-//! let sim = vehicle_dynamics::Simulation::new(sc)?;
-//! let summary = run_scenario(&sim, &mut chain, Feed::default(), &mut [&mut scorer])?;
-//! println!("accuracy {:.3}", scorer.finish(summary).fused.classes.accuracy());
-//! # Ok(())
-//! # }
+#![doc = include_str!("../examples/pipeline.rs")]
 //! ```
 
 pub mod chain;
@@ -47,6 +37,7 @@ pub mod report;
 pub mod scenarios;
 pub mod schema;
 pub mod scores;
+pub mod stream;
 pub mod sweep;
 pub mod train;
 

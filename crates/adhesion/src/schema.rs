@@ -3,8 +3,8 @@
 //! the sweep summary. Column names carry their unit suffix (SI); class names come from the
 //! calibration. Rows are formatted with Rust's shortest round-trip `Display` of `f64`
 //! (what every earlier file of the toolkit used; `+ 0.0` writes −0 as 0), one reusable
-//! line buffer per writer, nothing allocated per row. The sweep summary is also read back
-//! ([`crate::sweep::SummaryRow`], through the `csv` crate).
+//! line buffer per writer, nothing allocated per row. The sweep summary's layout is
+//! [`crate::sweep::SummaryLayout`] (read back through the `csv` crate).
 
 use fusion::calibration::Method;
 use fusion::classifier::Classification;

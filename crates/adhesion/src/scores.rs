@@ -284,3 +284,45 @@ pub fn evaluate_csv(
     }
     Ok(ev.finish())
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The streaming R² is the whole-record R² of `postproc::metrics::r_squared` (the
+    /// project's reference implementation, two-pass with the mean) on the same data, to
+    /// rounding: the one-pass form loses at most a few ulps of SST for data of this size
+    /// and spread, hence 1e-12.
+    #[test]
+    fn streaming_r2_is_the_whole_record_r2() {
+        let truth: Vec<f64> = (0..5000)
+            .map(|k| (0.013 * k as f64).sin() * 3.0e4 + 100.0)
+            .collect();
+        let est: Vec<f64> = truth
+            .iter()
+            .enumerate()
+            .map(|(k, t)| 0.9 * t + 500.0 * (0.7 * k as f64).cos())
+            .collect();
+        let mut acc = R2Acc::default();
+        for (t, e) in truth.iter().zip(&est) {
+            acc.push(*t, *e);
+        }
+        let reference = postproc::metrics::r_squared(&truth, &est).unwrap();
+        assert!(
+            (acc.value() - reference).abs() < 1e-12,
+            "{} vs {reference}",
+            acc.value()
+        );
+        assert_eq!(acc.samples(), 5000.0);
+        // Closed form: a perfect estimate gives 1, a constant truth gives NaN.
+        let mut perfect = R2Acc::default();
+        let mut flat = R2Acc::default();
+        for t in &truth {
+            perfect.push(*t, *t);
+            flat.push(1.0, *t);
+        }
+        assert_eq!(perfect.value(), 1.0);
+        assert!(flat.value().is_nan());
+    }
+}

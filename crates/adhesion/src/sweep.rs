@@ -540,3 +540,76 @@ pub fn merge(header: &str, inputs: &[(String, String)]) -> Result<String> {
 pub fn case_output_path(dir: &Path, index: usize) -> PathBuf {
     dir.join(format!("case-{index:05}.csv"))
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn plan() -> SweepPlan {
+        SweepPlan {
+            conditions: vec!["dry".into(), "low".into()],
+            irregularity_scales: vec![1.0],
+            speeds_mps: vec![20.0, 30.0],
+            seeds: vec![1, 2],
+            irregularity_levels: vec![IrregularityLevel::Low],
+            sensor_presets: vec![SensorPreset::Ideal],
+            routes: vec![Route::Straight],
+            duration_s: 30.0,
+        }
+    }
+
+    /// The layout for the four bundled classes is the summary's published layout: 75
+    /// columns, the 16 confusion counts in truth-major order, the case descriptors last
+    /// before the run time.
+    #[test]
+    fn the_summary_layout_follows_the_classes() {
+        let four: Vec<String> = ["dry", "wet", "low", "very-low"].map(String::from).into();
+        let c = SummaryLayout::new(&four).columns();
+        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 3 + 1);
+        assert_eq!(c[STATUS_COLUMN], "status");
+        assert!(c.contains(&"n_very-low_as_wet".to_string()));
+        assert_eq!(
+            &c[c.len() - 4..],
+            ["irregularity_level", "sensor_preset", "route", "run_time_s"]
+        );
+        let two = SummaryLayout::new(&["a".into(), "b".into()]).columns();
+        assert_eq!(c.len() - two.len(), 16 - 4);
+    }
+
+    /// Seed fastest, then speed; indices are positions; a truncated last line is not
+    /// counted; a row that is not the expected case is refused; merging two shards gives
+    /// case order and refuses a case twice.
+    #[test]
+    fn grid_order_resume_and_merge() {
+        let cases = plan().cases();
+        assert_eq!(cases.len(), 8);
+        assert!(cases.iter().enumerate().all(|(i, c)| c.index == i));
+        assert_eq!((cases[1].spec.seed, cases[1].spec.speed_mps), (2, 20.0));
+        assert_eq!((cases[2].spec.seed, cases[2].spec.speed_mps), (1, 30.0));
+        let h = "case,condition,irregularity_scale";
+        let text = format!("{h}\n0,dry,1\n1,dry,1\n2,dr");
+        assert_eq!(
+            completed_rows("f", &text, h, &cases).unwrap(),
+            (2, h.len() + 17)
+        );
+        let e = completed_rows("f", &format!("{h}\n1,dry,1\n"), h, &cases).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 2 is case 1, expected case Some(0)"),
+            "{e}"
+        );
+        let a = (String::from("a"), format!("{h}\n2,x,1\n0,x,1\n"));
+        let b = (String::from("b"), format!("{h}\n1,y,1\n"));
+        assert_eq!(
+            merge(h, &[a.clone(), b]).unwrap(),
+            format!("{h}\n0,x,1\n1,y,1\n2,x,1\n")
+        );
+        let e = merge(h, &[a.clone(), a]).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("case 2 appears in more than one input"),
+            "{e}"
+        );
+    }
+}

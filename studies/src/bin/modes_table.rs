@@ -100,7 +100,7 @@ fn run_constant(models: &Arc<ModeModels>, sc: &Scenario, truth: usize) -> RunRes
     res
 }
 
-/// Delay [s] after the step until `which` output equals `to` and stays for 1 s; None if never.
+/// Delay \[s\] after the step until `which` output equals `to` and stays for 1 s; None if never.
 fn step_delays(models: &Arc<ModeModels>, sc: &Scenario, to: usize) -> (Option<f64>, Option<f64>) {
     let mut tracker = ModeTracker::from_models(Arc::clone(models));
     let mut imm: Vec<(f64, usize)> = Vec::new();
