@@ -26,6 +26,22 @@ pub fn wheelset_columns(stem: &str) -> [String; 4] {
     std::array::from_fn(|i| format!("ws{}_{stem}", i + 1))
 }
 
+/// The 8 truth force columns (`ws1..4_force_lat_true_n`, `ws1..4_torque_yaw_true_nm`),
+/// in `Estimate::channels` order.
+pub fn truth_force_columns() -> Vec<String> {
+    let mut c = wheelset_columns("force_lat_true_n").to_vec();
+    c.extend(wheelset_columns("torque_yaw_true_nm"));
+    c
+}
+
+/// The 8 estimate columns (`ws1..4_force_lat_est_n`, `ws1..4_torque_yaw_est_nm`), in
+/// `Estimate::channels` order.
+pub fn estimate_force_columns() -> Vec<String> {
+    let mut c = wheelset_columns("force_lat_est_n").to_vec();
+    c.extend(wheelset_columns("torque_yaw_est_nm"));
+    c
+}
+
 /// The header of the simulate CSV (sensors and truth).
 pub fn simulate_header() -> Vec<String> {
     let mut h = vec![
@@ -34,12 +50,7 @@ pub fn simulate_header() -> Vec<String> {
         "speed_mps".into(),
     ];
     h.extend(sensor_column_names());
-    for i in 1..=4 {
-        h.push(format!("ws{i}_force_lat_true_n"));
-    }
-    for i in 1..=4 {
-        h.push(format!("ws{i}_torque_yaw_true_nm"));
-    }
+    h.extend(truth_force_columns());
     for (name, unit) in [
         ("creep_force_lat_true", "n"),
         ("flange_force_true", "n"),
@@ -49,18 +60,12 @@ pub fn simulate_header() -> Vec<String> {
         ("lat_vel_true", "mps"),
         ("yaw_rate_true", "radps"),
     ] {
-        for i in 1..=4 {
-            h.push(format!("ws{i}_{name}_{unit}"));
-        }
+        h.extend(wheelset_columns(&format!("{name}_{unit}")));
     }
-    for i in 1..=4 {
-        h.push(format!("ws{i}_adhesion_true"));
-    }
+    h.extend(wheelset_columns("adhesion_true"));
     // Track geometry under each wheelset (appended last: the columns before are unchanged).
     for (name, unit) in [("curvature", "1pm"), ("cant", "rad")] {
-        for i in 1..=4 {
-            h.push(format!("ws{i}_{name}_{unit}"));
-        }
+        h.extend(wheelset_columns(&format!("{name}_{unit}")));
     }
     h
 }
@@ -109,12 +114,7 @@ pub fn format_simulate_row(s: &Sample, names: &[String], line: &mut String) {
 pub fn estimates_header(pass: &[&str]) -> String {
     let mut h = vec!["time_s".to_string()];
     h.extend(pass.iter().map(|s| s.to_string()));
-    for i in 1..=4 {
-        h.push(format!("ws{i}_force_lat_est_n"));
-    }
-    for i in 1..=4 {
-        h.push(format!("ws{i}_torque_yaw_est_nm"));
-    }
+    h.extend(estimate_force_columns());
     h.join(",")
 }
 

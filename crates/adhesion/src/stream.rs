@@ -132,10 +132,7 @@ pub fn estimate_csv(
             pass.push(k.as_str());
         }
     }
-    let truth_names: Vec<String> = (1..=4)
-        .map(|i| format!("ws{i}_force_lat_true_n"))
-        .chain((1..=4).map(|i| format!("ws{i}_torque_yaw_true_nm")))
-        .collect();
+    let truth_names = crate::schema::truth_force_columns();
     let truth_idx: Option<Vec<usize>> = truth_names.iter().map(|c| reader.position(c)).collect();
     let pass_idx: Vec<usize> = pass.iter().filter_map(|c| reader.position(c)).collect();
     if opts.need_truth && truth_idx.is_none() {
@@ -412,12 +409,10 @@ pub fn classify_csv(
     reader.set_empty_as_nan(true);
     let has = |c: &str| reader.position(c).is_some();
     let sensor_mode = sensor_names.iter().all(|c| has(c));
-    let torque_names: Vec<String> = (1..=4)
-        .map(|i| format!("ws{i}_torque_yaw_est_nm"))
-        .collect();
-    let gyro_names: Vec<String> = (1..=4)
-        .map(|i| format!("ws{i}_acc_lat_mps2"))
-        .chain((1..=4).map(|i| format!("ws{i}_yaw_rate_radps")))
+    let torque_names = crate::schema::wheelset_columns("torque_yaw_est_nm");
+    let gyro_names: Vec<String> = crate::schema::wheelset_columns("acc_lat_mps2")
+        .into_iter()
+        .chain(crate::schema::wheelset_columns("yaw_rate_radps"))
         .collect();
     if !sensor_mode {
         let missing: Vec<&String> = torque_names
@@ -459,7 +454,7 @@ pub fn classify_csv(
         .collect();
     let dist_idx = reader.position("distance_m");
     let track_idx: Option<Vec<usize>> = if opts.track_from_input {
-        let names: Vec<String> = (1..=4).map(|i| format!("ws{i}_irregularity_m")).collect();
+        let names = crate::schema::wheelset_columns("irregularity_m");
         let idx: Option<Vec<usize>> = names.iter().map(|c| reader.position(c)).collect();
         match idx {
             Some(i) => Some(i),

@@ -112,6 +112,33 @@ pub struct CalibrationFit {
 const TRAINING_DT_S: f64 = 1.0 / 200.0;
 
 impl CalibrationPlan {
+    /// The plan of the bundled calibration (`fixtures/calibration/mk3.toml`, bundled Mk3,
+    /// bundled estimator design with the speed schedule): the defaults of `calibrate`.
+    /// A test checks that its provenance is the bundled calibration's.
+    pub fn bundled() -> Self {
+        Self {
+            conditions: ["dry", "wet", "low", "very-low"].map(String::from).into(),
+            low_classes: ["low", "very-low"].map(String::from).into(),
+            speeds_mps: vec![20.0, 25.0, 30.0, 40.0, 50.0],
+            irregularity_scales: vec![0.5, 0.7, 1.0, 1.4, 2.0],
+            irregularity_levels: vec![IrregularityLevel::Low],
+            sensor_presets: vec![SensorPreset::Ideal],
+            seeds: vec![101, 102],
+            duration_s: 40.0,
+            settle_s: 6.0,
+            every_s: 0.1,
+            indicators: IndicatorParams {
+                band_wavelength_m: 10.0,
+                window_s: 2.5,
+                ..IndicatorParams::default()
+            },
+            min_accuracy: 0.75,
+            select_rules: true,
+            imm: true,
+            fixed_prior: false,
+        }
+    }
+
     /// Checks the plan: low classes among the conditions, speeds and scales in range, at
     /// least one level and preset.
     ///
@@ -328,5 +355,30 @@ impl CalibrationPlan {
             samples: samples.len(),
             runs: cases.len(),
         })
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// The bundled calibration records the plan it was made with: `bundled()` (the
+    /// defaults of `calibrate`) gives the same provenance, the same classes, low classes,
+    /// settling time and indicator parameters.
+    #[test]
+    fn the_bundled_calibration_is_the_bundled_plan() {
+        let cal = Calibration::bundled_mk3().unwrap();
+        let plan = CalibrationPlan::bundled();
+        plan.check().unwrap();
+        assert_eq!(cal.provenance, plan.provenance(plan.cases().len()));
+        assert_eq!(cal.classes, plan.conditions);
+        assert_eq!(cal.settle_s, plan.settle_s);
+        assert_eq!(cal.indicators, plan.indicators);
+        let low: Vec<String> = (0..cal.classes.len())
+            .filter(|k| cal.is_low(*k))
+            .map(|k| cal.classes[k].clone())
+            .collect();
+        assert_eq!(low, plan.low_classes);
     }
 }
