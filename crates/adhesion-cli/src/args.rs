@@ -25,49 +25,14 @@ pub fn parse_route(s: &str) -> Result<adhesion::scenarios::Route, String> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SeedList(pub Vec<u64>);
 
-/// Seeds: a list (1,2,5) or an inclusive range (1..8).
+/// Seeds: a list (1,2,5) or an inclusive range (1..8) (`adhesion::sweep::parse_seeds`).
 pub fn parse_seeds(s: &str) -> Result<SeedList, String> {
-    if let Some((a, b)) = s.split_once("..") {
-        let a: u64 = a
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}': range start is not an integer"))?;
-        let b: u64 = b
-            .trim()
-            .parse()
-            .map_err(|_| format!("'{s}': range end is not an integer"))?;
-        if b < a || b - a >= 100_000 {
-            return Err(format!("'{s}': need start ≤ end and at most 100000 seeds"));
-        }
-        return Ok(SeedList((a..=b).collect()));
-    }
-    s.split(',')
-        .map(|x| {
-            x.trim()
-                .parse::<u64>()
-                .map_err(|_| format!("'{x}' is not a seed (non-negative integer)"))
-        })
-        .collect::<Result<Vec<_>, _>>()
-        .map(SeedList)
+    adhesion::sweep::parse_seeds(s).map(SeedList)
 }
 
-/// A shard K/N (1-based).
+/// A shard K/N, 1-based (`adhesion::sweep::parse_shard`).
 pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (k, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 2/8"))?;
-    let k: usize = k
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}': K is not an integer"))?;
-    let n: usize = n
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}': N is not an integer"))?;
-    if n == 0 || k == 0 || k > n {
-        return Err(format!("'{s}': need 1 ≤ K ≤ N"));
-    }
-    Ok((k, n))
+    adhesion::sweep::parse_shard(s)
 }
 
 /// Options of the classification chain (flattened into `classify`, `run`, `sweep`).

@@ -4,11 +4,10 @@
 
 use crate::args::{float_above, float_in};
 use adhesion::io::{ResolvedScenario, resolve_scenario};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
-use vehicle_dynamics::scenario::{CreepLawChoice, Patch};
-use vehicle_dynamics::track::CurveSpec;
+use vehicle_dynamics::scenario::CreepLawChoice;
 use vehicle_dynamics::{IrregularityLevel, ScenarioFile, SensorPreset};
 
 /// Arguments of `simulate`. Flags override the values of `--scenario`.
@@ -93,7 +92,7 @@ pub struct SimulateArgs {
     #[arg(long, value_parser = float_in(0.0, 60.0, "s"))]
     pub settle: Option<f64>,
     /// Creep law at the contacts: polach (default) or linear (Kalker × (k_A + k_S)/2).
-    #[arg(long, value_parser = parse_law)]
+    #[arg(long, value_parser = adhesion::scenarios::parse_creep_law)]
     pub creep_law: Option<CreepLawChoice>,
     /// A curve START_M:TRANSITION_M:LENGTH_M:RADIUS_M:CANT_MM (entry and exit clothoids of
     /// TRANSITION_M, constant radius over LENGTH_M; RADIUS_M + left-hand, − right-hand,
@@ -111,74 +110,6 @@ pub struct SimulateArgs {
     /// Do not print the run summary on standard error.
     #[arg(long, short)]
     pub quiet: bool,
-}
-
-fn parse_law(s: &str) -> Result<CreepLawChoice, String> {
-    match s {
-        "polach" => Ok(CreepLawChoice::Polach),
-        "linear" => Ok(CreepLawChoice::Linear),
-        _ => Err(format!("'{s}': use polach or linear")),
-    }
-}
-
-fn parse_patch(s: &str) -> Result<Patch> {
-    let parts: Vec<&str> = s.split(':').collect();
-    if parts.len() != 3 {
-        bail!("--patch '{s}': expected START_M:END_M:NAME, e.g. 300:450:low");
-    }
-    let num = |p: &str, what: &str| -> Result<f64> {
-        p.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .with_context(|| format!("--patch '{s}': {what} '{p}' is not a number of metres"))
-    };
-    Ok(Patch {
-        start_m: num(parts[0], "start")?,
-        end_m: num(parts[1], "end")?,
-        condition: parts[2].trim().to_string(),
-    })
-}
-
-fn parse_curve(s: &str) -> Result<CurveSpec> {
-    let parts: Vec<&str> = s.split(':').collect();
-    if parts.len() != 5 {
-        bail!(
-            "--curve '{s}': expected START_M:TRANSITION_M:LENGTH_M:RADIUS_M:CANT_MM, e.g. 200:80:400:1000:100"
-        );
-    }
-    let num = |i: usize, what: &str| -> Result<f64> {
-        parts[i]
-            .trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .with_context(|| format!("--curve '{s}': {what} '{}' is not a number", parts[i]))
-    };
-    Ok(CurveSpec {
-        start_m: num(0, "start")?,
-        transition_m: num(1, "transition length")?,
-        exit_transition_m: None,
-        length_m: num(2, "length")?,
-        radius_m: num(3, "radius")?,
-        cant_mm: num(4, "cant")?,
-    })
-}
-
-fn parse_profile(s: &str) -> Result<Vec<[f64; 2]>> {
-    s.split(',')
-        .map(|pair| {
-            let (t, v) = pair
-                .split_once(':')
-                .with_context(|| format!("--speed-profile '{pair}': expected TIME_S:SPEED_MPS"))?;
-            let p = |x: &str| {
-                x.trim()
-                    .parse::<f64>()
-                    .with_context(|| format!("--speed-profile '{pair}': '{x}' is not a number"))
-            };
-            Ok([p(t)?, p(v)?])
-        })
-        .collect()
 }
 
 /// Merges `--scenario` and the flags and loads every file they name.
@@ -212,7 +143,7 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
         file.speed.profile = None;
     }
     if let Some(p) = &args.speed_profile {
-        file.speed.profile = Some(parse_profile(p)?);
+        file.speed.profile = Some(adhesion::scenarios::parse_speed_profile(p)?);
         file.speed.constant_mps = None;
     }
     if let Some(d) = args.duration {
@@ -231,7 +162,9 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
         file.adhesion.step_to = Some(to.clone());
     }
     for p in &args.patches {
-        file.adhesion.patches.push(parse_patch(p)?);
+        file.adhesion
+            .patches
+            .push(adhesion::scenarios::parse_patch(p)?);
     }
     if let Some(s) = args.seed {
         file.seed = s;
@@ -279,8 +212,8 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
         file.track.curves = args
             .curves
             .iter()
-            .map(|c| parse_curve(c))
-            .collect::<Result<_>>()?;
+            .map(|c| adhesion::scenarios::parse_curve(c))
+            .collect::<adhesion::Result<_>>()?;
     }
     if let Some(f) = &args.track_file {
         file.track.curves.clear();

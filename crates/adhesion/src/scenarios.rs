@@ -1,10 +1,13 @@
 //! The built-in scenarios: the main job, the sweep grid's cases (including the random
 //! `patches` layout and random curved routes), and the constant-adhesion training runs.
 
+use crate::bail;
 use crate::error::{Result, ResultExt as _};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
+use vehicle_dynamics::scenario::CreepLawChoice;
 use vehicle_dynamics::scenario::Patch;
+use vehicle_dynamics::track::CurveSpec;
 use vehicle_dynamics::{IrregularityLevel, ScenarioFile, SensorPreset};
 
 /// The built-in main-job scenario (fixtures/scenarios/main-job.toml: 160 s at 30 m/s, dry
@@ -130,6 +133,92 @@ impl CaseSpec {
         }
         f
     }
+}
+
+/// Parsers of the scenario flags' compact forms (shared by every front end).
+/// A creep law by name (`polach`, `linear`).
+///
+/// # Errors
+/// Another name.
+pub fn parse_creep_law(s: &str) -> Result<CreepLawChoice, String> {
+    match s {
+        "polach" => Ok(CreepLawChoice::Polach),
+        "linear" => Ok(CreepLawChoice::Linear),
+        _ => Err(format!("'{s}': use polach or linear")),
+    }
+}
+
+/// An adhesion patch `START_M:END_M:NAME` (the `--patch` flag).
+///
+/// # Errors
+/// Not three fields, or a bound that is not a finite number.
+pub fn parse_patch(s: &str) -> Result<Patch> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 3 {
+        bail!("--patch '{s}': expected START_M:END_M:NAME, e.g. 300:450:low");
+    }
+    let num = |p: &str, what: &str| -> Result<f64> {
+        p.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| format!("--patch '{s}': {what} '{p}' is not a number of metres"))
+    };
+    Ok(Patch {
+        start_m: num(parts[0], "start")?,
+        end_m: num(parts[1], "end")?,
+        condition: parts[2].trim().to_string(),
+    })
+}
+
+/// A curve `START_M:TRANSITION_M:LENGTH_M:RADIUS_M:CANT_MM` (the `--curve` flag).
+///
+/// # Errors
+/// Not five fields, or a field that is not a finite number.
+pub fn parse_curve(s: &str) -> Result<CurveSpec> {
+    let parts: Vec<&str> = s.split(':').collect();
+    if parts.len() != 5 {
+        bail!(
+            "--curve '{s}': expected START_M:TRANSITION_M:LENGTH_M:RADIUS_M:CANT_MM, e.g. 200:80:400:1000:100"
+        );
+    }
+    let num = |i: usize, what: &str| -> Result<f64> {
+        parts[i]
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .with_context(|| format!("--curve '{s}': {what} '{}' is not a number", parts[i]))
+    };
+    Ok(CurveSpec {
+        start_m: num(0, "start")?,
+        transition_m: num(1, "transition length")?,
+        exit_transition_m: None,
+        length_m: num(2, "length")?,
+        radius_m: num(3, "radius")?,
+        cant_mm: num(4, "cant")?,
+    })
+}
+
+/// A speed profile `T_S:V_MPS,…` (the `--speed-profile` flag).
+///
+/// # Errors
+/// A pair without `:` or a value that is not a number.
+pub fn parse_speed_profile(s: &str) -> Result<Vec<[f64; 2]>> {
+    s.split(',')
+        .map(|pair| {
+            let (t, v) = pair
+                .split_once(':')
+                .with_context(|| format!("--speed-profile '{pair}': expected TIME_S:SPEED_MPS"))?;
+            let p = |x: &str| {
+                x.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .with_context(|| format!("--speed-profile '{pair}': '{x}' is not a number"))
+            };
+            Ok([p(t)?, p(v)?])
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -536,6 +536,56 @@ pub fn merge(header: &str, inputs: &[(String, String)]) -> Result<String> {
     Ok(out)
 }
 
+/// Seeds: a list (1,2,5) or an inclusive range (1..8).
+///
+/// # Errors
+/// Not integers; an empty or reversed range; more than 100 000 seeds.
+pub fn parse_seeds(s: &str) -> std::result::Result<Vec<u64>, String> {
+    if let Some((a, b)) = s.split_once("..") {
+        let a: u64 = a
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': range start is not an integer"))?;
+        let b: u64 = b
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{s}': range end is not an integer"))?;
+        if b < a || b - a >= 100_000 {
+            return Err(format!("'{s}': need start ≤ end and at most 100000 seeds"));
+        }
+        return Ok((a..=b).collect());
+    }
+    s.split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<u64>()
+                .map_err(|_| format!("'{x}' is not a seed (non-negative integer)"))
+        })
+        .collect::<std::result::Result<Vec<_>, _>>()
+}
+
+/// A shard K/N (1-based): the cases with index ≡ K − 1 (mod N).
+///
+/// # Errors
+/// Not K/N integers with 1 ≤ K ≤ N.
+pub fn parse_shard(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}': expected K/N, e.g. 2/8"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': K is not an integer"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}': N is not an integer"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("'{s}': need 1 ≤ K ≤ N"));
+    }
+    Ok((k, n))
+}
+
 /// Where sweep cases are written: the path of a case output file.
 pub fn case_output_path(dir: &Path, index: usize) -> PathBuf {
     dir.join(format!("case-{index:05}.csv"))
