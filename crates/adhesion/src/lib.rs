@@ -7,6 +7,7 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`analysis`] | the signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns |
 //! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
 //! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
 //! | [`scenarios`] | the main job, sweep cases, training runs |
@@ -38,6 +39,7 @@
 //! # }
 //! ```
 
+pub mod analysis;
 pub mod chain;
 pub mod design;
 pub mod error;
