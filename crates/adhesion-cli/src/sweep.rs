@@ -13,7 +13,6 @@ use adhesion::sweep::{Case, ChainSetup, SummaryLayout, SweepPlan};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
-use std::fs::OpenOptions;
 use std::io::Write;
 use std::path::PathBuf;
 use vehicle_dynamics::{IrregularityLevel, SensorPreset};
@@ -122,25 +121,6 @@ fn plan(a: &SweepArgs) -> SweepPlan {
     }
 }
 
-/// Rows already complete in an interrupted output (after truncating any partial last
-/// line, atomically).
-fn completed_rows(path: &PathBuf, header: &str, expected: &[Case]) -> Result<usize> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("--resume: cannot read {}", path.display()))?;
-    let name = path.display().to_string();
-    let (n, complete) = adhesion::sweep::completed_rows(&name, &text, header, expected)?;
-    if complete != text.len() {
-        // Atomically: a failure here leaves the interrupted file as it was.
-        let rewrite = || -> adhesion::Result<()> {
-            let mut o = Output::open(&OutputTarget::File(path.clone()))?;
-            o.write_all(&text.as_bytes()[..complete])?;
-            o.commit()
-        };
-        rewrite().with_context(|| format!("--resume: cannot rewrite {name}"))?;
-    }
-    Ok(n)
-}
-
 /// Runs the command; returns the number of failed cases.
 pub fn run(a: &SweepArgs) -> Result<usize> {
     let plan = plan(a);
@@ -168,11 +148,7 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
     };
     let layout = SummaryLayout::new(&calibration.classes);
     let header = layout.header();
-    let done = if a.resume && a.output.exists() {
-        completed_rows(&a.output, &header, &mine)?
-    } else {
-        0
-    };
+    let (file, done) = adhesion::io::open_summary(&a.output, a.resume, &header, &mine)?;
     let todo = &mine[done..];
     let setup = ChainSetup {
         gains: adhesion::design::bundled_design(a.fixed_prior, DT_S)?,
@@ -188,18 +164,7 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         },
         r2_settle_s: a.score_settle,
     };
-    let file = if done > 0 {
-        OpenOptions::new().append(true).open(&a.output)
-    } else {
-        std::fs::File::create(&a.output)
-    }
-    .with_context(|| format!("cannot write {}", a.output.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    if done == 0 {
-        writeln!(w, "{header}")
-            .and_then(|()| w.flush())
-            .with_context(|| format!("cannot write {}", a.output.display()))?;
-    }
     let bar = if a.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::hidden()
     } else {

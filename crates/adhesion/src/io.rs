@@ -138,3 +138,50 @@ pub fn resolve_scenario(file: ScenarioFile) -> Result<ResolvedScenario> {
         conditions_toml,
     })
 }
+
+/// Opens a sweep summary file for writing rows after `header`: a new file (header
+/// written and flushed), or with `resume` an interrupted one, whose complete rows are
+/// checked against `expected` ([`crate::sweep::completed_rows`]), a truncated last line
+/// dropped (atomically: a failure leaves the file as it was) and the file opened for
+/// appending. Returns the file and the number of rows already done.
+///
+/// # Errors
+/// The file cannot be read, rewritten or written; its rows are not this sweep's.
+pub fn open_summary(
+    path: &Path,
+    resume: bool,
+    header: &str,
+    expected: &[crate::sweep::Case],
+) -> Result<(std::fs::File, usize)> {
+    use std::io::Write as _;
+    let name = path.display().to_string();
+    let done = if resume && path.exists() {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("--resume: cannot read {name}"))?;
+        let (n, complete) = crate::sweep::completed_rows(&name, &text, header, expected)?;
+        if complete != text.len() {
+            let rewrite = || -> Result<()> {
+                let mut o = Output::open(&OutputTarget::File(path.to_path_buf()))?;
+                o.write_all(&text.as_bytes()[..complete])?;
+                o.commit()
+            };
+            rewrite().with_context(|| format!("--resume: cannot rewrite {name}"))?;
+        }
+        n
+    } else {
+        0
+    };
+    let file = if done > 0 {
+        std::fs::OpenOptions::new().append(true).open(path)
+    } else {
+        std::fs::File::create(path)
+    }
+    .with_context(|| format!("cannot write {name}"))?;
+    if done == 0 {
+        let mut f = &file;
+        writeln!(f, "{header}")
+            .and_then(|()| f.flush())
+            .with_context(|| format!("cannot write {name}"))?;
+    }
+    Ok((file, done))
+}
