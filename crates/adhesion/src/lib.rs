@@ -13,6 +13,7 @@
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
 //! | [`report`] | reports and tables as values |
 //! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
+//! | [`summary`] | the acceptance tables (Markdown) of a sweep summary |
 //! | [`train`] | calibration from training runs |
 //! | [`schema`] | every CSV layout |
 //! | [`input`] | plausibility and uniform-time checks shared by every reader |
@@ -47,6 +48,7 @@ pub mod report;
 pub mod scenarios;
 pub mod schema;
 pub mod scores;
+pub mod summary;
 pub mod sweep;
 pub mod train;
 
