@@ -9,6 +9,7 @@
 //! |---|---|
 //! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
 //! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
+//! | [`creep`] | creep curves of adhesion conditions |
 //! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
 //! | [`scenarios`] | the main job, sweep cases, training runs |
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
@@ -42,6 +43,7 @@
 
 pub mod chain;
 pub mod compare;
+pub mod creep;
 pub mod design;
 pub mod error;
 pub mod input;
