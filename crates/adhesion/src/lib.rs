@@ -17,6 +17,7 @@
 //! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
 //! | [`summary`] | the acceptance tables (Markdown) of a sweep summary |
 //! | [`train`] | calibration from training runs |
+//! | [`prior`] | the estimator's coupled force prior fitted per speed (speed schedule, tuning) |
 //! | [`schema`] | every CSV layout |
 //! | [`input`] | plausibility and uniform-time checks shared by every reader |
 //! | [`io`] | the CSV reader, atomic output, TOML loaders (the only module touching files) |
@@ -48,6 +49,7 @@ pub mod design;
 pub mod error;
 pub mod input;
 pub mod io;
+pub mod prior;
 pub mod report;
 pub mod scenarios;
 pub mod schema;
