@@ -9,13 +9,17 @@
 //! |---|---|
 //! | [`analysis`] | the signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns |
 //! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
+//! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
+//! | [`creep`] | creep curves of adhesion conditions |
 //! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
 //! | [`scenarios`] | the main job, sweep cases, training runs |
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
 //! | [`report`] | reports and tables as values |
 //! | [`stream`] | estimate and classify CSV input row by row |
 //! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
+//! | [`summary`] | the acceptance tables (Markdown) of a sweep summary |
 //! | [`train`] | calibration from training runs |
+//! | [`prior`] | the estimator's coupled force prior fitted per speed (speed schedule, tuning) |
 //! | [`schema`] | every CSV layout |
 //! | [`input`] | plausibility and uniform-time checks shared by every reader |
 //! | [`io`] | the CSV reader, atomic output, TOML loaders (the only module touching files) |
@@ -31,15 +35,19 @@
 
 pub mod analysis;
 pub mod chain;
+pub mod compare;
+pub mod creep;
 pub mod design;
 pub mod error;
 pub mod input;
 pub mod io;
+pub mod prior;
 pub mod report;
 pub mod scenarios;
 pub mod schema;
 pub mod scores;
 pub mod stream;
+pub mod summary;
 pub mod sweep;
 pub mod train;
 
