@@ -16,7 +16,7 @@ use adhesion::io::{ColumnReader, Output, OutputTarget};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand, ValueEnum};
 use postproc::cwt::{
-    CoefficientPart, CwtParams, EdgeMode, KernelSampling, Normalisation, ScaleSet, Wavelet,
+    CoefficientPart, CwtParams, EdgeMode, KernelSampling, Normalisation, ScaleSet,
 };
 use postproc::lsq::SingularPolicy;
 use std::io::Write as _;
@@ -216,8 +216,8 @@ pub struct WaveletArgs {
     pub column: Vec<String>,
     /// Mother wavelet: morlet (PyWavelets 'morl', f_c = 0.8125), cmor (complex Morlet with
     /// --bandwidth and --centre-frequency) or cmorB-C (e.g. cmor1.5-1.0).
-    #[arg(long, default_value = "morlet", value_parser = parse_wavelet_name)]
-    pub wavelet: WaveletName,
+    #[arg(long, default_value = "morlet", value_parser = analysis::parse_wavelet_name)]
+    pub wavelet: analysis::WaveletName,
     /// Complex Morlet bandwidth B [-], (0, 100]; default 1.5 (with --wavelet cmor).
     #[arg(long, value_parser = float_above(0.0, 100.0, "-"))]
     pub bandwidth: Option<f64>,
@@ -281,33 +281,6 @@ pub enum KernelChoice {
     Point,
     /// PyWavelets' kernel (centred half a sample early).
     Pywavelets,
-}
-
-/// A wavelet as named on the command line.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum WaveletName {
-    /// Real Morlet.
-    Morlet,
-    /// Complex Morlet; `None` parts come from --bandwidth / --centre-frequency.
-    Cmor(Option<(f64, f64)>),
-}
-
-fn parse_wavelet_name(s: &str) -> Result<WaveletName, String> {
-    let bad = || format!("'{s}': use morlet, cmor, or cmorB-C with B, C > 0 (e.g. cmor1.5-1.0)");
-    match s {
-        "morlet" | "morl" => Ok(WaveletName::Morlet),
-        "cmor" => Ok(WaveletName::Cmor(None)),
-        _ => {
-            let rest = s.strip_prefix("cmor").ok_or_else(bad)?;
-            let (b, c) = rest.split_once('-').ok_or_else(bad)?;
-            let b: f64 = b.parse().map_err(|_| bad())?;
-            let c: f64 = c.parse().map_err(|_| bad())?;
-            if !(b.is_finite() && b > 0.0 && c.is_finite() && c > 0.0) {
-                return Err(bad());
-            }
-            Ok(WaveletName::Cmor(Some((b, c))))
-        }
-    }
 }
 
 /// Arguments of `analyze regressor`.
@@ -522,26 +495,7 @@ fn run_psd(a: &PsdArgs) -> Result<()> {
 }
 
 fn run_wavelet(a: &WaveletArgs) -> Result<()> {
-    let cmor_parts = a.bandwidth.is_some() || a.centre_frequency.is_some();
-    let wavelet = match a.wavelet {
-        WaveletName::Morlet if cmor_parts => {
-            bail!("--bandwidth and --centre-frequency apply to --wavelet cmor only")
-        }
-        WaveletName::Morlet => Wavelet::Morlet,
-        WaveletName::Cmor(Some(_)) if cmor_parts => bail!(
-            "--wavelet cmorB-C already sets B and C; use --wavelet cmor with --bandwidth and --centre-frequency, or one of them"
-        ),
-        WaveletName::Cmor(parts) => {
-            let (b, c) = parts.unwrap_or((
-                a.bandwidth.unwrap_or(1.5),
-                a.centre_frequency.unwrap_or(1.0),
-            ));
-            Wavelet::ComplexMorlet {
-                bandwidth: b,
-                centre_frequency: c,
-            }
-        }
-    };
+    let wavelet = a.wavelet.resolve(a.bandwidth, a.centre_frequency)?;
     let scales = match &a.scale_samples {
         Some(s) => ScaleSet::Samples(s.clone()),
         None if a.min_frequency > a.max_frequency => bail!(
@@ -644,14 +598,7 @@ fn run_traction(a: &TractionArgs) -> Result<()> {
         lateral_displacement: pick(&a.lat, format!("ws{i}_lat_true_m")),
         irregularity: pick(&a.irregularity, format!("ws{i}_irregularity_m")),
     });
-    let vehicle = match &a.vehicle {
-        Some(p) => vehicle_dynamics::VehicleParams::from_toml_str(&adhesion::io::read_text(
-            p,
-            "vehicle file",
-        )?)
-        .with_context(|| format!("in vehicle file {}", p.display()))?,
-        None => vehicle_dynamics::VehicleParams::mk3(),
-    };
+    let vehicle = adhesion::io::load_vehicle_params(a.vehicle.as_deref())?;
     let g = &vehicle.geometry;
     let cfg = analysis::TractionConfig {
         time_column: a.io.time_column.clone(),

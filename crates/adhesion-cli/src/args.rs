@@ -16,11 +16,6 @@ pub fn parse_preset(s: &str) -> Result<SensorPreset, String> {
     SensorPreset::from_name(s).ok_or_else(|| format!("'{s}': use ideal, mems or tactical"))
 }
 
-/// A route by name (`straight`, `curved`).
-pub fn parse_route(s: &str) -> Result<adhesion::scenarios::Route, String> {
-    adhesion::scenarios::Route::from_name(s)
-}
-
 /// Seeds of a sweep.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SeedList(pub Vec<u64>);
@@ -28,11 +23,6 @@ pub struct SeedList(pub Vec<u64>);
 /// Seeds: a list (1,2,5) or an inclusive range (1..8) (`adhesion::sweep::parse_seeds`).
 pub fn parse_seeds(s: &str) -> Result<SeedList, String> {
     adhesion::sweep::parse_seeds(s).map(SeedList)
-}
-
-/// A shard K/N, 1-based (`adhesion::sweep::parse_shard`).
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    adhesion::sweep::parse_shard(s)
 }
 
 /// Options of the classification chain (flattened into `classify`, `run`, `sweep`).
@@ -141,41 +131,6 @@ pub enum Command {
     /// (docs/compare.md).
     #[command(allow_negative_numbers = true)]
     Compare(crate::compare::CompareArgs),
-}
-
-/// Direction of the creepage for a creep curve.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Direction {
-    /// Along the track.
-    Longitudinal,
-    /// Across the track.
-    Lateral,
-    /// At an angle from the longitudinal axis, in degrees.
-    AngleDeg(f64),
-}
-
-impl Direction {
-    /// Unit vector (longitudinal, lateral) of the direction; exact for the named axes.
-    pub fn unit(self) -> (f64, f64) {
-        match self {
-            Direction::Longitudinal => (1.0, 0.0),
-            Direction::Lateral => (0.0, 1.0),
-            Direction::AngleDeg(d) => (d.to_radians().cos(), d.to_radians().sin()),
-        }
-    }
-}
-
-fn parse_direction(s: &str) -> Result<Direction, String> {
-    match s {
-        "longitudinal" | "long" | "x" => Ok(Direction::Longitudinal),
-        "lateral" | "lat" | "y" => Ok(Direction::Lateral),
-        other => match other.parse::<f64>() {
-            Ok(d) if d.is_finite() && (-360.0..=360.0).contains(&d) => Ok(Direction::AngleDeg(d)),
-            _ => Err(format!(
-                "'{other}' is not a direction: use 'longitudinal', 'lateral' or an angle in degrees from the longitudinal axis (-360 to 360)"
-            )),
-        },
-    }
 }
 
 /// A finite float within `[lo, hi]`, for clap's value parser.
@@ -300,8 +255,8 @@ pub struct CreepCurveArgs {
 
     /// Creepage direction: longitudinal, lateral, or an angle in degrees from the
     /// longitudinal axis.
-    #[arg(long, default_value = "longitudinal", value_parser = parse_direction)]
-    pub direction: Direction,
+    #[arg(long, default_value = "longitudinal", value_parser = adhesion::creep::parse_direction)]
+    pub direction: adhesion::creep::Direction,
 
     /// Output CSV file, or - for standard output. Written atomically.
     #[arg(long, short, default_value = "-")]

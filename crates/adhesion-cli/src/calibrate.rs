@@ -7,12 +7,11 @@
 //! calibration uses seeds 101–102; the evaluation in docs/classify.md uses 1–…).
 
 use crate::args::SeedList;
-use adhesion::io::{Output, OutputTarget};
+use adhesion::io::OutputTarget;
 use adhesion::train::CalibrationPlan;
 use anyhow::{Context, Result};
 use clap::Args;
 use fusion::indicators::IndicatorParams;
-use std::io::Write as _;
 
 /// Arguments of `calibrate`.
 #[derive(Debug, Args)]
@@ -118,36 +117,10 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         "# Adhesion classifier calibration (see docs/classify.md for every field).\n# Written by `adhesion-cli calibrate`; regenerate rather than edit by hand.\n{}",
         cal.to_toml_string()?
     );
-    let mut out = Output::open(&OutputTarget::parse(&a.output))?;
-    out.write_all(text.as_bytes())?;
-    out.commit()?;
+    adhesion::io::write_all(&OutputTarget::parse(&a.output), &text)?;
     if !a.quiet {
-        eprintln!(
-            "calibrated on {} samples from {} runs in {:.1} s",
-            fit.samples,
-            fit.runs,
-            started.elapsed().as_secs_f64()
-        );
-        eprintln!(
-            "  fused ({:?} over {}) training accuracy {:5.1} %",
-            cal.combination,
-            cal.methods
-                .iter()
-                .filter(|m| m.weight > 0.0)
-                .map(|m| m.method.name())
-                .collect::<Vec<_>>()
-                .join(", "),
-            100.0 * cal.fused_training_accuracy
-        );
-        for m in &cal.methods {
-            eprintln!(
-                "  {:<12} training accuracy {:5.1} %  half-width {:.2}  weight {:.2}",
-                m.method.name(),
-                100.0 * m.training_accuracy,
-                m.half_width,
-                m.weight
-            );
-        }
+        let elapsed = started.elapsed().as_secs_f64();
+        eprint!("{}", adhesion::report::calibration_summary(&fit, elapsed));
     }
     Ok(())
 }

@@ -12,10 +12,9 @@
 
 use crate::args::float_in;
 use adhesion::io::{ColumnReader, Output, OutputTarget};
-use adhesion::stream::{ClassifyOptions, ClassifySummary, classify_csv};
+use adhesion::stream::{ClassifyOptions, classify_csv};
 use anyhow::Result;
 use clap::Args;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -115,29 +114,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     })?;
     out.commit()?;
     if !args.quiet {
-        let ClassifySummary {
-            rows,
-            counts,
-            sensor_mode,
-            track_mode,
-            methods_used,
-        } = summary;
-        let classes = &cal.classes;
-        let total: u64 = counts.iter().sum();
-        let mut s = format!(
-            "classified {rows} samples ({} input, {} mode); settled samples by class:",
-            if sensor_mode { "sensor" } else { "estimates" },
-            if track_mode {
-                "track-data"
-            } else {
-                "standalone"
-            }
-        );
-        for (c, n) in classes.iter().zip(&counts) {
-            let _ = write!(s, " {c} {:.1} %", 100.0 * *n as f64 / total.max(1) as f64);
-        }
-        let _ = write!(s, "; methods used: {}", methods_used.join(", "));
-        eprintln!("{s}");
+        eprintln!("{}", summary.report(&cal.classes));
     }
     Ok(())
 }

@@ -11,7 +11,6 @@ use adhesion::io::{ColumnReader, Output, OutputTarget};
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use fusion::traversal::{CompareParams, WindowAlignment};
-use std::io::Write as _;
 
 /// Window placement, for the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -110,9 +109,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     if target == Some(OutputTarget::Stdout) {
         eprint!("{text}");
     } else {
-        let mut out = Output::open(&OutputTarget::Stdout)?;
-        out.write_all(text.as_bytes())?;
-        out.commit()?;
+        adhesion::io::write_all(&OutputTarget::Stdout, &text)?;
     }
     Ok(())
 }

@@ -3,17 +3,13 @@
 
 use crate::args::CreepCurveArgs;
 use adhesion::creep::{CreepCurvePlan, CreepCurves, EllipseSpec};
-use adhesion::io::{Output, OutputTarget, read_text};
-use anyhow::{Context, Result};
-use contact_model::{AdhesionSet, HertzInputs};
+use adhesion::io::{Output, OutputTarget};
+use anyhow::Result;
+use contact_model::HertzInputs;
 
 /// Runs the command.
 pub fn run(args: &CreepCurveArgs) -> Result<()> {
-    let mut set = AdhesionSet::presets();
-    if let Some(path) = &args.conditions_file {
-        set.merge_toml(&read_text(path, "conditions file")?)
-            .with_context(|| format!("in conditions file {}", path.display()))?;
-    }
+    let set = adhesion::io::load_adhesion_set(args.conditions_file.as_deref())?;
     let plan = CreepCurvePlan {
         conditions: args.conditions.clone(),
         with_kalker: args.with_kalker,

@@ -7,12 +7,9 @@
 
 use crate::args::float_in;
 use adhesion::io::{ColumnReader, Output, OutputTarget};
-use adhesion::schema::channel_names;
 use adhesion::stream::{EstimateOptions, estimate_csv, estimate_input_columns};
 use anyhow::Result;
 use clap::Args;
-use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::PathBuf;
 
 /// Arguments of `estimate`.
@@ -88,30 +85,14 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
     })?;
     out.commit()?;
 
-    if let Some(acc) = &summary.r2 {
-        let names = channel_names();
-        if let Some(p) = &args.r2_output {
-            let mut o = Output::open(&OutputTarget::File(p.clone()))?;
-            writeln!(o, "channel,r2,samples")?;
-            for (n, a) in names.iter().zip(acc) {
-                writeln!(o, "{n},{},{}", a.value(), a.samples())?;
-            }
-            o.commit()?;
-        }
-        if !args.quiet {
-            let mut s = format!("R² after {} s settling:", args.settle);
-            for (n, a) in names.iter().zip(acc) {
-                let _ = write!(s, " {n}={:.3}", a.value());
-            }
-            eprintln!("{s}");
-        }
+    if let (Some(acc), Some(p)) = (&summary.r2, &args.r2_output) {
+        let text = adhesion::report::r2_samples_csv(acc);
+        adhesion::io::write_all(&OutputTarget::File(p.clone()), &text)?;
     }
     if !args.quiet {
-        eprintln!(
-            "estimated {} samples at {:.0} Hz; {} rows with gaps (measurement update skipped)",
-            summary.rows,
-            1.0 / summary.dt_s,
-            summary.gaps
+        eprint!(
+            "{}",
+            adhesion::report::estimate_summary(&summary, args.settle)
         );
     }
     Ok(())

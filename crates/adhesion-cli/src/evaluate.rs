@@ -16,12 +16,11 @@
 //! atomically.
 
 use crate::args::float_in;
-use adhesion::io::{ColumnReader, Output, OutputTarget};
+use adhesion::io::{ColumnReader, OutputTarget, write_all};
 use adhesion::report::{changes_csv, confusion_csv, report, summary_csv};
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
-use fusion::evaluate::{EvaluateParams, Evaluator};
-use std::io::Write as _;
+use fusion::evaluate::EvaluateParams;
 
 /// Arguments of `evaluate`.
 #[derive(Debug, Args)]
@@ -62,15 +61,6 @@ pub struct EvaluateArgs {
     pub quiet: bool,
 }
 
-/// Condition names accepted, for messages.
-fn accepted(names: &[String]) -> String {
-    names.join(", ")
-}
-
-fn class_of(names: &[String], text: &str) -> Option<usize> {
-    names.iter().position(|n| n == text)
-}
-
 /// Runs the command.
 pub fn run(args: &EvaluateArgs) -> Result<()> {
     if args.input == "-" && args.truth == "-" {
@@ -83,25 +73,14 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
     if stdout_csvs > 1 {
         bail!("only one of --output, --confusion, --changes can be - (standard output)");
     }
-    let names = args.classes.clone();
-    let mut low = vec![false; names.len()];
-    for l in &args.low_classes {
-        match class_of(&names, l) {
-            Some(i) => low[i] = true,
-            None => bail!(
-                "--low-classes: '{l}' is not one of --classes ({})",
-                accepted(&names)
-            ),
-        }
-    }
     let params = EvaluateParams {
         settle_s: args.settle,
         min_alarm_s: args.min_alarm,
     };
-    let ev = Evaluator::new(names.clone(), low, params).context("evaluation")?;
+    let ev = adhesion::scores::evaluator(&args.classes, &args.low_classes, params)?;
     let adh = ColumnReader::open(&args.input, &["time_s"])?;
     let truth = ColumnReader::open(&args.truth, &["time_s", "distance_m"])?;
-    let e = adhesion::scores::evaluate_csv(adh, truth, &names, ev)?;
+    let e = adhesion::scores::evaluate_csv(adh, truth, &args.classes, ev)?;
 
     for (target, text) in [
         (&args.output, args.output.as_ref().map(|_| summary_csv(&e))),
@@ -115,9 +94,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         ),
     ] {
         if let (Some(t), Some(text)) = (target, text) {
-            let mut out = Output::open(&OutputTarget::parse(t))?;
-            out.write_all(text.as_bytes())?;
-            out.commit()?;
+            write_all(&OutputTarget::parse(t), &text)?;
         }
     }
     if !args.quiet {
@@ -125,9 +102,7 @@ pub fn run(args: &EvaluateArgs) -> Result<()> {
         if stdout_csvs > 0 {
             eprint!("{text}");
         } else {
-            let mut out = Output::open(&OutputTarget::Stdout)?;
-            out.write_all(text.as_bytes())?;
-            out.commit()?;
+            write_all(&OutputTarget::Stdout, &text)?;
         }
     }
     Ok(())

@@ -11,13 +11,12 @@
 use crate::args::ClassifyOptions;
 use crate::scenario_args::SimulateArgs;
 use adhesion::Feed;
-use adhesion::io::{Output, OutputTarget};
+use adhesion::io::{OutputTarget, write_all};
 use adhesion::sweep::ChainSetup;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
 use std::io::Write as _;
-use std::sync::Arc;
 use vehicle_dynamics::{ScenarioFile, Simulation};
 
 /// Arguments of `run`: every `simulate` option, plus estimation, classification and
@@ -92,18 +91,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
     )?;
     let vehicle = vehicle_dynamics::Vehicle::new(sc.vehicle.clone()).context("vehicle")?;
     let started = std::time::Instant::now();
-    let calibration = Arc::new(adhesion::io::load_calibration(
-        args.classify.calibration.as_deref(),
-    )?);
-    let modes = if args.classify.no_imm {
-        None
-    } else {
-        Some(adhesion::chain::mode_models(
-            &calibration.classes,
-            &vehicle,
-            dt,
-        )?)
-    };
+    let (calibration, modes) = crate::config::calibration_and_modes(&args.classify, &vehicle, dt)?;
     let setup = ChainSetup {
         gains,
         calibration,
@@ -121,39 +109,27 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let out = setup.run(&sim, sc, None)?;
     let elapsed = started.elapsed().as_secs_f64();
     if let Some(p) = &args.scores {
-        let mut o = Output::open(&OutputTarget::File(p.clone()))?;
-        o.write_all(adhesion::report::r2_csv(&out).as_bytes())?;
-        o.commit()?;
+        write_all(
+            &OutputTarget::File(p.clone()),
+            &adhesion::report::r2_csv(&out),
+        )?;
     }
     if let Some(p) = &args.classification_scores {
-        let mut o = Output::open(&OutputTarget::File(p.clone()))?;
-        o.write_all(adhesion::report::summary_csv(&out.fused).as_bytes())?;
-        o.commit()?;
+        let text = adhesion::report::summary_csv(&out.fused);
+        write_all(&OutputTarget::File(p.clone()), &text)?;
     }
     if !args.scenario.quiet {
-        let (v0, v1) = sc.speed.range();
-        eprintln!(
-            "run: {} s at {v0}-{v1} m/s, adhesion {} (seed {}, irregularity x{}); {} mode{}; models built in {build_s:.2} s; simulate + estimate + classify {elapsed:.2} s ({:.0}x real time)",
-            sc.duration_s,
-            sc.adhesion.names.join("/"),
-            sc.seed,
-            sc.irregularity_scale,
-            if args.track {
-                "track-data"
-            } else {
-                "standalone"
-            },
-            if args.classify.no_imm { ", no IMM" } else { "" },
-            sc.duration_s / elapsed.max(1e-9)
+        eprint!(
+            "{}",
+            adhesion::report::run_banner(
+                sc,
+                &out,
+                args.track,
+                !args.classify.no_imm,
+                build_s,
+                elapsed
+            )
         );
-        for (i, first) in out.summary.first_flange_contact.iter().enumerate() {
-            if let Some((t, x)) = first {
-                eprintln!(
-                    "flange contact: wheelset {} first at t = {t:.2} s, {x:.0} m",
-                    i + 1
-                );
-            }
-        }
     }
     if out.fused.samples == 0 {
         bail!("the run produced no samples");

@@ -1,10 +1,9 @@
 //! `adhesion-cli summarize`: the acceptance tables of a sweep summary CSV, as Markdown
 //! (`adhesion::summary`: the classes are the summary's own confusion columns).
 
-use adhesion::io::{Output, OutputTarget, open_source};
+use adhesion::io::{OutputTarget, open_source};
 use anyhow::Result;
 use clap::Args;
-use std::io::Write as _;
 
 /// Arguments of `summarize`.
 #[derive(Debug, Args)]
@@ -25,7 +24,8 @@ pub struct SummarizeArgs {
 pub fn run(a: &SummarizeArgs) -> Result<()> {
     let (reader, name) = open_source(&a.input)?;
     let text = adhesion::summary::summarize_sweep(reader, &name, &a.low_classes)?;
-    let mut out = Output::open(&OutputTarget::parse(&a.output))?;
-    out.write_all(text.as_bytes())?;
-    Ok(out.commit()?)
+    Ok(adhesion::io::write_all(
+        &OutputTarget::parse(&a.output),
+        &text,
+    )?)
 }

@@ -7,13 +7,12 @@
 
 use crate::args::{ClassifyOptions, SeedList};
 use adhesion::Feed;
-use adhesion::io::{Output, OutputTarget};
+use adhesion::io::OutputTarget;
 use adhesion::scenarios::Route;
 use adhesion::sweep::{Case, ChainSetup, SummaryLayout, SweepPlan};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
-use std::io::Write;
 use std::path::PathBuf;
 use vehicle_dynamics::{IrregularityLevel, SensorPreset};
 
@@ -44,7 +43,7 @@ pub struct SweepArgs {
     /// Routes (comma separated): straight (level straight track), curved (a random curved
     /// route per case from its seed and speed: R 600–5000 m, cant 0–150 mm, cant
     /// deficiency ≤ 150 mm, clothoid transitions; `vehicle_dynamics::random_route`).
-    #[arg(long, value_delimiter = ',', default_value = "straight", value_parser = crate::args::parse_route)]
+    #[arg(long, value_delimiter = ',', default_value = "straight", value_parser = adhesion::scenarios::Route::from_name)]
     pub routes: Vec<Route>,
     /// Duration of each case [s], (0, 3600].
     #[arg(long, default_value = "30", value_parser = crate::args::float_above(0.0, 3600.0, "s"))]
@@ -77,7 +76,7 @@ pub struct SweepArgs {
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=1024))]
     pub jobs: Option<u16>,
     /// Run only shard K of N (K/N, 1-based): cases with index ≡ K − 1 (mod N).
-    #[arg(long, value_parser = crate::args::parse_shard)]
+    #[arg(long, value_parser = adhesion::sweep::parse_shard)]
     pub shard: Option<(usize, usize)>,
     /// Continue an interrupted sweep: keep the rows already in --output, run the rest.
     #[arg(long)]
@@ -134,18 +133,8 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         Some((k, n)) => all.into_iter().filter(|c| c.index % n == k - 1).collect(),
         None => all,
     };
-    let calibration = std::sync::Arc::new(adhesion::io::load_calibration(
-        a.classify.calibration.as_deref(),
-    )?);
-    let modes = if a.classify.no_imm {
-        None
-    } else {
-        Some(adhesion::chain::mode_models(
-            &calibration.classes,
-            &vehicle_dynamics::Vehicle::mk3(),
-            DT_S,
-        )?)
-    };
+    let vehicle = vehicle_dynamics::Vehicle::mk3();
+    let (calibration, modes) = crate::config::calibration_and_modes(&a.classify, &vehicle, DT_S)?;
     let layout = SummaryLayout::new(&calibration.classes);
     let header = layout.header();
     let (file, done) = adhesion::io::open_summary(&a.output, a.resume, &header, &mine)?;
@@ -214,7 +203,8 @@ pub fn merge(a: &MergeArgs) -> Result<()> {
         bail!("{}: not a sweep summary (header differs)", inputs[0].0);
     }
     let merged = adhesion::sweep::merge(&header, &inputs)?;
-    let mut out = Output::open(&OutputTarget::parse(&a.output))?;
-    out.write_all(merged.as_bytes())?;
-    Ok(out.commit()?)
+    Ok(adhesion::io::write_all(
+        &OutputTarget::parse(&a.output),
+        &merged,
+    )?)
 }

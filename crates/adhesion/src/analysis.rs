@@ -292,6 +292,70 @@ fn median_of(x: &[f64]) -> f64 {
     fusion::evaluate::median(&mut x.to_vec())
 }
 
+/// A wavelet as named on the command line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WaveletName {
+    /// Real Morlet.
+    Morlet,
+    /// Complex Morlet; `None` parts come from --bandwidth / --centre-frequency.
+    Cmor(Option<(f64, f64)>),
+}
+
+/// A wavelet name: `morlet` (`morl`), `cmor`, or `cmorB-C` with B, C > 0.
+///
+/// # Errors
+/// Anything else.
+pub fn parse_wavelet_name(s: &str) -> std::result::Result<WaveletName, String> {
+    let bad = || format!("'{s}': use morlet, cmor, or cmorB-C with B, C > 0 (e.g. cmor1.5-1.0)");
+    match s {
+        "morlet" | "morl" => Ok(WaveletName::Morlet),
+        "cmor" => Ok(WaveletName::Cmor(None)),
+        _ => {
+            let rest = s.strip_prefix("cmor").ok_or_else(bad)?;
+            let (b, c) = rest.split_once('-').ok_or_else(bad)?;
+            let b: f64 = b.parse().map_err(|_| bad())?;
+            let c: f64 = c.parse().map_err(|_| bad())?;
+            if !(b.is_finite() && b > 0.0 && c.is_finite() && c > 0.0) {
+                return Err(bad());
+            }
+            Ok(WaveletName::Cmor(Some((b, c))))
+        }
+    }
+}
+
+impl WaveletName {
+    /// The wavelet, with the complex Morlet's bandwidth and centre frequency from the name
+    /// or else from `bandwidth` / `centre_frequency` (defaults 1.5 and 1.0).
+    ///
+    /// # Errors
+    /// Parts given for the real Morlet, or given twice (in the name and separately).
+    pub fn resolve(
+        self,
+        bandwidth: Option<f64>,
+        centre_frequency: Option<f64>,
+    ) -> Result<postproc::cwt::Wavelet> {
+        use postproc::cwt::Wavelet;
+        let cmor_parts = bandwidth.is_some() || centre_frequency.is_some();
+        Ok(match self {
+            WaveletName::Morlet if cmor_parts => {
+                bail!("--bandwidth and --centre-frequency apply to --wavelet cmor only")
+            }
+            WaveletName::Morlet => Wavelet::Morlet,
+            WaveletName::Cmor(Some(_)) if cmor_parts => bail!(
+                "--wavelet cmorB-C already sets B and C; use --wavelet cmor with --bandwidth and --centre-frequency, or one of them"
+            ),
+            WaveletName::Cmor(parts) => {
+                let (b, c) =
+                    parts.unwrap_or((bandwidth.unwrap_or(1.5), centre_frequency.unwrap_or(1.0)));
+                Wavelet::ComplexMorlet {
+                    bandwidth: b,
+                    centre_frequency: c,
+                }
+            }
+        })
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

@@ -187,6 +187,46 @@ impl CreepCurves {
     }
 }
 
+/// Direction of the creepage for a creep curve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Direction {
+    /// Along the track.
+    Longitudinal,
+    /// Across the track.
+    Lateral,
+    /// At an angle from the longitudinal axis, in degrees.
+    AngleDeg(f64),
+}
+
+impl Direction {
+    /// Unit vector (longitudinal, lateral) of the direction; exact for the named axes.
+    pub fn unit(self) -> (f64, f64) {
+        match self {
+            Direction::Longitudinal => (1.0, 0.0),
+            Direction::Lateral => (0.0, 1.0),
+            Direction::AngleDeg(d) => (d.to_radians().cos(), d.to_radians().sin()),
+        }
+    }
+}
+
+/// A direction by name (`longitudinal`/`long`/`x`, `lateral`/`lat`/`y`) or as an angle
+/// in degrees from the longitudinal axis (−360 to 360).
+///
+/// # Errors
+/// Anything else.
+pub fn parse_direction(s: &str) -> Result<Direction, String> {
+    match s {
+        "longitudinal" | "long" | "x" => Ok(Direction::Longitudinal),
+        "lateral" | "lat" | "y" => Ok(Direction::Lateral),
+        other => match other.parse::<f64>() {
+            Ok(d) if d.is_finite() && (-360.0..=360.0).contains(&d) => Ok(Direction::AngleDeg(d)),
+            _ => Err(format!(
+                "'{other}' is not a direction: use 'longitudinal', 'lateral' or an angle in degrees from the longitudinal axis (-360 to 360)"
+            )),
+        },
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

@@ -26,6 +26,17 @@ use fusion::Calibration;
 use std::path::Path;
 use vehicle_dynamics::{Scenario, ScenarioFile, Vehicle, VehicleParams};
 
+/// Writes `text` to `target` whole (a file atomically, or standard output).
+///
+/// # Errors
+/// A write error naming the destination.
+pub fn write_all(target: &OutputTarget, text: &str) -> Result<()> {
+    use std::io::Write as _;
+    let mut o = Output::open(target)?;
+    o.write_all(text.as_bytes())?;
+    o.commit()
+}
+
 /// Reads a text file; the error names it as `what` ("vehicle file", …).
 ///
 /// # Errors
@@ -39,12 +50,32 @@ pub fn read_text(path: &Path, what: &str) -> Result<String> {
 /// # Errors
 /// The file cannot be read or is not a valid vehicle.
 pub fn load_vehicle(path: Option<&Path>) -> Result<Vehicle> {
-    let params = match path {
+    Vehicle::new(load_vehicle_params(path)?).context("vehicle")
+}
+
+/// A vehicle TOML's parameters, or the bundled Mk3's.
+///
+/// # Errors
+/// The file cannot be read or is not a valid vehicle.
+pub fn load_vehicle_params(path: Option<&Path>) -> Result<VehicleParams> {
+    match path {
         Some(p) => VehicleParams::from_toml_str(&read_text(p, "vehicle file")?)
-            .with_context(|| format!("in vehicle file {}", p.display()))?,
-        None => VehicleParams::mk3(),
-    };
-    Vehicle::new(params).context("vehicle")
+            .with_context(|| format!("in vehicle file {}", p.display())),
+        None => Ok(VehicleParams::mk3()),
+    }
+}
+
+/// The preset adhesion conditions, with those of a conditions TOML merged in.
+///
+/// # Errors
+/// The file cannot be read or is invalid.
+pub fn load_adhesion_set(path: Option<&Path>) -> Result<AdhesionSet> {
+    let mut set = AdhesionSet::presets();
+    if let Some(p) = path {
+        set.merge_toml(&read_text(p, "conditions file")?)
+            .with_context(|| format!("in conditions file {}", p.display()))?;
+    }
+    Ok(set)
 }
 
 /// An estimator tuning TOML, or the bundled default; its sample rate becomes `1 / dt_s`.
@@ -184,4 +215,38 @@ pub fn open_summary(
             .with_context(|| format!("cannot write {name}"))?;
     }
     Ok((file, done))
+}
+
+/// Writes FILE.scenario.toml (and copies of the vehicle and conditions files) so that
+/// `simulate --scenario FILE.scenario.toml` repeats the run exactly.
+///
+/// # Errors
+/// A file that cannot be written (named).
+pub fn write_sidecars(path: &Path, r: &ResolvedScenario) -> Result<()> {
+    let stem = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut file = r.file.clone();
+    let vehicle_name = format!("{stem}.vehicle.toml");
+    file.vehicle_file = Some(vehicle_name.clone());
+    write_text(&path.with_file_name(&vehicle_name), &r.vehicle_toml)?;
+    if let Some(c) = &r.conditions_toml {
+        let name = format!("{stem}.conditions.toml");
+        file.adhesion.conditions_file = Some(name.clone());
+        write_text(&path.with_file_name(&name), c)?;
+    }
+    let text = format!(
+        "# Scenario of {stem}, written by adhesion-cli {} simulate.\n# Repeat with: adhesion-cli simulate --scenario {stem}.scenario.toml --output {stem}\n{}",
+        env!("CARGO_PKG_VERSION"),
+        file.to_toml_string()
+    );
+    write_text(&path.with_file_name(format!("{stem}.scenario.toml")), &text)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<()> {
+    use std::io::Write as _;
+    let mut o = Output::open(&OutputTarget::File(path.to_path_buf()))?;
+    o.write_all(text.as_bytes())?;
+    o.commit()
 }

@@ -315,3 +315,133 @@ pub fn run_report(o: &Outcome, calibration: &Calibration, r2_settle_s: f64) -> S
     }
     so
 }
+
+/// What `simulate` reports: duration, samples, speed against real time, the integrator
+/// step and each wheelset's first flange contact.
+pub fn simulation_summary(
+    summary: &vehicle_dynamics::SimulationSummary,
+    duration_s: f64,
+    elapsed_s: f64,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "simulated {} s ({} samples) in {:.2} s ({:.0}x real time incl. writing); RK4 step {:.3} ms",
+        duration_s,
+        summary.samples,
+        elapsed_s,
+        duration_s / elapsed_s.max(1e-9),
+        summary.step_s * 1e3
+    );
+    for (i, first) in summary.first_flange_contact.iter().enumerate() {
+        if let Some((t, x)) = first {
+            let _ = writeln!(
+                s,
+                "flange contact: wheelset {} in {} samples, first at t = {t:.3} s, distance {x:.1} m",
+                i + 1,
+                summary.flange_samples[i]
+            );
+        }
+    }
+    s
+}
+
+/// What `calibrate` reports: samples, runs, time, the fused training accuracy and each
+/// method's accuracy, half-width and weight.
+pub fn calibration_summary(fit: &crate::train::CalibrationFit, elapsed_s: f64) -> String {
+    let cal = &fit.calibration;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "calibrated on {} samples from {} runs in {:.1} s",
+        fit.samples, fit.runs, elapsed_s
+    );
+    let _ = writeln!(
+        s,
+        "  fused ({:?} over {}) training accuracy {:5.1} %",
+        cal.combination,
+        cal.methods
+            .iter()
+            .filter(|m| m.weight > 0.0)
+            .map(|m| m.method.name())
+            .collect::<Vec<_>>()
+            .join(", "),
+        100.0 * cal.fused_training_accuracy
+    );
+    for m in &cal.methods {
+        let _ = writeln!(
+            s,
+            "  {:<12} training accuracy {:5.1} %  half-width {:.2}  weight {:.2}",
+            m.method.name(),
+            100.0 * m.training_accuracy,
+            m.half_width,
+            m.weight
+        );
+    }
+    s
+}
+
+/// The line `run` reports on standard error: the scenario, the mode, the model-building
+/// and running times, and each wheelset's first flange contact.
+pub fn run_banner(
+    sc: &vehicle_dynamics::Scenario,
+    o: &Outcome,
+    track: bool,
+    imm: bool,
+    build_s: f64,
+    elapsed_s: f64,
+) -> String {
+    let (v0, v1) = sc.speed.range();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "run: {} s at {v0}-{v1} m/s, adhesion {} (seed {}, irregularity x{}); {} mode{}; models built in {build_s:.2} s; simulate + estimate + classify {elapsed_s:.2} s ({:.0}x real time)",
+        sc.duration_s,
+        sc.adhesion.names.join("/"),
+        sc.seed,
+        sc.irregularity_scale,
+        if track { "track-data" } else { "standalone" },
+        if imm { "" } else { ", no IMM" },
+        sc.duration_s / elapsed_s.max(1e-9)
+    );
+    for (i, first) in o.summary.first_flange_contact.iter().enumerate() {
+        if let Some((t, x)) = first {
+            let _ = writeln!(
+                s,
+                "flange contact: wheelset {} first at t = {t:.2} s, {x:.0} m",
+                i + 1
+            );
+        }
+    }
+    s
+}
+
+/// R² per channel as CSV (`channel,r2,samples`; `estimate --r2-output`).
+pub fn r2_samples_csv(acc: &[crate::scores::R2Acc; 8]) -> String {
+    let mut s = String::from("channel,r2,samples\n");
+    for (n, a) in crate::schema::channel_names().iter().zip(acc) {
+        let _ = writeln!(s, "{n},{},{}", a.value(), a.samples());
+    }
+    s
+}
+
+/// What `estimate` reports: R² per channel after `settle_s` (with truth columns), the
+/// rows, the rate and the rows with gaps.
+pub fn estimate_summary(summary: &crate::stream::EstimateSummary, settle_s: f64) -> String {
+    let mut s = String::new();
+    if let Some(acc) = &summary.r2 {
+        let _ = write!(s, "R² after {settle_s} s settling:");
+        for (n, a) in crate::schema::channel_names().iter().zip(acc) {
+            let _ = write!(s, " {n}={:.3}", a.value());
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(
+        s,
+        "estimated {} samples at {:.0} Hz; {} rows with gaps (measurement update skipped)",
+        summary.rows,
+        1.0 / summary.dt_s,
+        summary.gaps
+    );
+    s
+}

@@ -191,6 +191,30 @@ fn class_of(names: &[String], text: &str) -> Option<usize> {
     names.iter().position(|n| n == text)
 }
 
+/// An evaluator for the classes `names` (best adhesion first) with `low_classes` raising
+/// the low-adhesion alarm.
+///
+/// # Errors
+/// A low class that is not one of `names` (the message lists them); parameters out of
+/// range.
+pub fn evaluator(
+    names: &[String],
+    low_classes: &[String],
+    params: EvaluateParams,
+) -> Result<Evaluator> {
+    let mut low = vec![false; names.len()];
+    for l in low_classes {
+        match class_of(names, l) {
+            Some(i) => low[i] = true,
+            None => bail!(
+                "--low-classes: '{l}' is not one of --classes ({})",
+                accepted(names)
+            ),
+        }
+    }
+    Evaluator::new(names.to_vec(), low, params).context("evaluation")
+}
+
 /// True when two sample times are the same sample.
 fn same_time(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9_f64.max(1e-12 * a.abs())

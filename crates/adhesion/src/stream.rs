@@ -654,3 +654,63 @@ pub fn classify_csv(
         methods_used,
     })
 }
+
+/// Runs the simulation and writes the sensor CSV with truth columns
+/// ([`crate::schema::simulate_header`]) to `out`, one row per sample, one reusable line
+/// buffer; `names` are the scenario's condition names, `out_name` names `out` in a
+/// write error.
+///
+/// # Errors
+/// The simulation's; a write error (the run stops there).
+pub fn simulate_csv(
+    sim: &vehicle_dynamics::Simulation<'_>,
+    names: &[String],
+    out: &mut dyn Write,
+    out_name: &str,
+) -> Result<vehicle_dynamics::SimulationSummary> {
+    let mut line = String::with_capacity(2048);
+    out.write_all(crate::schema::simulate_header().join(",").as_bytes())?;
+    out.write_all(b"\n")?;
+    let mut io_err: Option<std::io::Error> = None;
+    let summary = sim.run(|s| {
+        crate::schema::format_simulate_row(s, names, &mut line);
+        match out.write_all(line.as_bytes()) {
+            Ok(()) => std::ops::ControlFlow::Continue(()),
+            Err(e) => {
+                io_err = Some(e);
+                std::ops::ControlFlow::Break(())
+            }
+        }
+    })?;
+    match io_err {
+        Some(e) => Err(crate::Error::from(e).context(format!("cannot write {out_name}"))),
+        None => Ok(summary),
+    }
+}
+
+impl ClassifySummary {
+    /// The one-line report of `classify` (no newline): rows, input and mode, the share of
+    /// settled samples per class (`classes`, the calibration's), the methods used.
+    pub fn report(&self, classes: &[String]) -> String {
+        let total: u64 = self.counts.iter().sum();
+        let mut s = format!(
+            "classified {} samples ({} input, {} mode); settled samples by class:",
+            self.rows,
+            if self.sensor_mode {
+                "sensor"
+            } else {
+                "estimates"
+            },
+            if self.track_mode {
+                "track-data"
+            } else {
+                "standalone"
+            }
+        );
+        for (c, n) in classes.iter().zip(&self.counts) {
+            let _ = write!(s, " {c} {:.1} %", 100.0 * *n as f64 / total.max(1) as f64);
+        }
+        let _ = write!(s, "; methods used: {}", self.methods_used.join(", "));
+        s
+    }
+}
