@@ -9,8 +9,9 @@
 //! bad value or file on every error.
 
 // The doc comments of the clap argument structs are the `--help` texts, where `[m/s]` is a
-// unit, not a link: escaping it would put backslashes into the help.
-#![allow(rustdoc::broken_intra_doc_links)]
+// unit and `ws<i>_…` a placeholder, not a link or an HTML tag: escaping them would put
+// backslashes and backticks into the help.
+#![allow(rustdoc::broken_intra_doc_links, rustdoc::invalid_html_tags)]
 
 mod analyze;
 mod args;

@@ -158,3 +158,53 @@ fn the_example_classifies_the_main_job_like_run() {
         "example {share} vs scorer {fused}"
     );
 }
+
+/// Majority condition after `from_s` of the bundled classifier (with the mode tracker and
+/// the bundled speed schedule: what `classify` runs) on a 25 s, 30 m/s run of the truth
+/// simulator.
+fn majority(cond: &str, seed: u64) -> (usize, Vec<usize>) {
+    let mut f = ScenarioFile {
+        duration_s: 25.0,
+        seed,
+        ..ScenarioFile::default()
+    };
+    f.adhesion.default = cond.to_owned();
+    f.speed.constant_mps = Some(30.0);
+    let r = io::resolve_scenario(f).unwrap();
+    let sc = &r.scenario;
+    let dt = 1.0 / sc.sample_rate_hz;
+    let cal = Arc::new(io::load_calibration(None).unwrap());
+    let modes = mode_models(&cal.classes, &Vehicle::mk3(), dt).unwrap();
+    let design = adhesion::design::bundled_design(false, dt).unwrap();
+    let mut chain =
+        Chain::classifying(design.filter(), cal.clone(), dt, false, Some(modes)).unwrap();
+    let mut counts = vec![0usize; cal.classes.len()];
+    Simulation::new(sc)
+        .unwrap()
+        .run(|s| {
+            let out = chain.step(&s.sensors.values(), s.speed_mps, None);
+            let c = out.classification.unwrap();
+            // Score after the calibration's settling time plus the indicator lag (kernel
+            // half-length 0.54 s + half the 2.5 s window): 10 s.
+            if s.time_s >= cal.settle_s + 4.0 {
+                assert!(c.settled, "t = {}", s.time_s);
+                counts[c.condition] += 1;
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    let best = (0..counts.len()).max_by_key(|&k| counts[k]).unwrap();
+    (best, counts)
+}
+
+/// Evaluation seed 7 (the bundled calibration was trained on seeds 101–102): dry is dry;
+/// very low is a low class (low and very low are neighbours whose indicator centres at
+/// 30 m/s are close compared with their scatter, and the Polach creep saturates on both,
+/// so the exact class is not guaranteed; the alarm is what must hold).
+#[test]
+fn end_to_end_dry_is_dry_and_very_low_is_a_low_class() {
+    let (dry, counts) = majority("dry", 7);
+    assert_eq!(dry, 0, "dry: {counts:?}");
+    let (vl, counts) = majority("very-low", 7);
+    assert!(vl == 2 || vl == 3, "very-low: {counts:?}");
+}

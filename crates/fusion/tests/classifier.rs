@@ -1,30 +1,25 @@
 //! The classifier layer (issue 6): streaming indicators against closed forms, the class
 //! coordinate and speed/excitation-scheduled centres against hand-computed values, the
 //! calibration TOML (round trip and every refusal), the fit on synthetic samples, the
-//! fuzzy decision, property tests over arbitrary streams and an end-to-end run on the
-//! truth simulator with the bundled calibration.
+//! fuzzy decision and property tests over arbitrary streams (the end-to-end run on the
+//! truth simulator is in crates/adhesion/tests/chain.rs, through the one chain).
 
 #![allow(clippy::unwrap_used)]
 
 use std::f64::consts::PI;
-use std::ops::ControlFlow;
 use std::sync::Arc;
 
-use contact_model::AdhesionSet;
-use estimator::{Estimator, EstimatorGains, EstimatorTuning, SensorLayout};
 use fusion::calibration::{Combination, class_coordinate};
 use fusion::modes::ModeOutput;
 use fusion::{
     Calibration, Classifier, FitSettings, IndicatorBank, IndicatorParams, Indicators, Method,
-    MethodCalibration, ModeModels, ModeTracker, ModeTrackerConfig, TrainingSample,
+    MethodCalibration, TrainingSample,
 };
 use num_complex::Complex64;
 use postproc::cwt::{CwtParams, Wavelet, frequency_to_scale_samples, kernel};
 use proptest::prelude::*;
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
-use vehicle_dynamics::scenario::ScenarioFile;
-use vehicle_dynamics::{Scenario, Simulation, Vehicle, VehicleParams};
 
 // ---------------------------------------------------------------------------------------
 // Indicators: closed forms
@@ -900,72 +895,8 @@ proptest! {
     }
 }
 
-// ---------------------------------------------------------------------------------------
-// End to end on the truth simulator
-// ---------------------------------------------------------------------------------------
-
-/// Majority condition after `from_s` of the bundled classifier (with the IMM and bank
-/// tracker) on a 25 s, 30 m/s run of the truth simulator.
-fn majority(cond: &str, seed: u64) -> (usize, Vec<usize>) {
-    let mut f = ScenarioFile::default();
-    f.adhesion.default = cond.to_owned();
-    f.speed.constant_mps = Some(30.0);
-    f.duration_s = 25.0;
-    f.seed = seed;
-    let sc = Scenario::from_file(&f, VehicleParams::mk3(), AdhesionSet::presets(), None).unwrap();
-    let dt = 1.0 / sc.sample_rate_hz;
-    let vehicle = Vehicle::mk3();
-    let mut tuning = EstimatorTuning::bundled_default().unwrap();
-    tuning.sample_rate_hz = sc.sample_rate_hz;
-    let gains = EstimatorGains::new(&vehicle, &tuning, &SensorLayout::default()).unwrap();
-    let mut est = Estimator::new(Arc::new(gains));
-    // adhesion-cli's pipeline::mode_models: the presets at the sample rate. The speed is
-    // constant, so only the 30 m/s design speed is built (the tracker would pick it).
-    let mut config = ModeTrackerConfig::presets();
-    config.design.sample_rate_hz = 1.0 / dt;
-    config.design_speeds_mps = vec![30.0];
-    let models = Arc::new(ModeModels::new(&vehicle, &config).unwrap());
-    let mut tracker = ModeTracker::from_models(models);
-    let cal = Arc::new(Calibration::bundled_mk3().unwrap());
-    let settle = cal.settle_s;
-    let mut cl = Classifier::new(cal, dt, false, true).unwrap();
-    let mut counts = vec![0usize; 4];
-    Simulation::new(&sc)
-        .unwrap()
-        .run(|s| {
-            let sensors = s.sensors.values();
-            let e = est.update(&sensors);
-            let acc: [f64; 4] = std::array::from_fn(|i| sensors[i]);
-            let gyro: [f64; 4] = std::array::from_fn(|i| sensors[4 + i]);
-            let mo = tracker.update(&sensors, s.speed_mps);
-            let r = cl.push(&e.torque_yaw_nm, &acc, &gyro, s.speed_mps, None, Some(mo));
-            // Score after the calibration's settling time plus the indicator lag (kernel
-            // half-length 0.54 s + half the 2.5 s window): 10 s.
-            if s.time_s >= settle + 4.0 {
-                assert!(r.settled);
-                counts[r.condition] += 1;
-            }
-            ControlFlow::Continue(())
-        })
-        .unwrap();
-    let best = (0..4).max_by_key(|&k| counts[k]).unwrap();
-    (best, counts)
-}
-
-#[test]
-fn end_to_end_dry_is_dry_and_very_low_is_a_low_class() {
-    // Evaluation seed 7 (the bundled calibration was trained on seeds 101–102).
-    let (dry, counts) = majority("dry", 7);
-    eprintln!("dry: counts by class {counts:?}");
-    assert_eq!(dry, 0, "dry: {counts:?}");
-    // Very low: low and very low are neighbours whose indicator centres at 30 m/s are
-    // close (slip −0.04 vs 0.09, normalised 9.7 vs 9.0 with ±0.3 excitation scheduling)
-    // compared with their sample scatter, and the Polach creep saturates on both, so the
-    // exact class is not guaranteed; the alarm (a low class) is what must hold.
-    let (vl, counts) = majority("very-low", 7);
-    eprintln!("very-low: counts by class {counts:?}");
-    assert!(vl == 2 || vl == 3, "very-low: {counts:?}");
-}
+// The end-to-end check on the truth simulator (the bundled classifier on dry and very-low
+// runs) runs the one chain of the `adhesion` crate: crates/adhesion/tests/chain.rs.
 
 /// Rule-base selection on the training samples: a perfect method and a method that is
 /// right only about the low/not-low group. The selection must keep the perfect method,
