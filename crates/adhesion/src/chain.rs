@@ -90,6 +90,12 @@ enum Stage {
     Indicators(IndicatorBank),
 }
 
+/// The estimate reported when the chain is fed estimates (it makes none).
+const NO_ESTIMATE: Estimate = Estimate {
+    force_lat_n: [f64::NAN; 4],
+    torque_yaw_nm: [f64::NAN; 4],
+};
+
 /// One sample's output of the chain.
 #[derive(Debug, Clone, Copy)]
 pub struct ChainOutput<'a> {
@@ -113,7 +119,6 @@ pub struct Chain {
     track: bool,
     gyro_hold: [f64; 4],
     acc_hold: [f64; 4],
-    estimate: Estimate,
 }
 
 impl Chain {
@@ -174,10 +179,6 @@ impl Chain {
             track,
             gyro_hold: [0.0; 4],
             acc_hold: [0.0; 4],
-            estimate: Estimate {
-                force_lat_n: [f64::NAN; 4],
-                torque_yaw_nm: [f64::NAN; 4],
-            },
         }
     }
 
@@ -203,15 +204,14 @@ impl Chain {
         speed_mps: f64,
         alignment_m: Option<&[f64; 4]>,
     ) -> ChainOutput<'_> {
-        self.estimate = self.filter.update(sensors, speed_mps);
+        let estimate = self.filter.update(sensors, speed_mps);
         hold(&mut self.acc_hold, &sensors[0..4]);
         hold(&mut self.gyro_hold, &sensors[4..8]);
         let modes = self.modes.as_mut().map(|m| m.update(sensors, speed_mps));
-        let torque = self.estimate.torque_yaw_nm;
         let alignment = alignment_m.filter(|_| self.track);
         let (indicators, classification) = push_stage(
             &mut self.stage,
-            &torque,
+            &estimate.torque_yaw_nm,
             &self.acc_hold,
             &self.gyro_hold,
             speed_mps,
@@ -219,7 +219,7 @@ impl Chain {
             modes,
         );
         ChainOutput {
-            estimate: self.estimate,
+            estimate,
             indicators,
             modes,
             classification,
@@ -249,7 +249,7 @@ impl Chain {
             None,
         );
         ChainOutput {
-            estimate: self.estimate,
+            estimate: NO_ESTIMATE,
             indicators,
             modes: None,
             classification,

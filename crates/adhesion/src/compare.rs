@@ -86,14 +86,6 @@ impl RunData {
     }
 }
 
-/// The estimate columns `estimate` writes, in its order.
-pub fn estimate_columns() -> Vec<String> {
-    (1..=4)
-        .map(|i| format!("ws{i}_force_lat_est_n"))
-        .chain((1..=4).map(|i| format!("ws{i}_torque_yaw_est_nm")))
-        .collect()
-}
-
 /// The default compared columns: the [`estimate_columns`] present in both runs. Each run
 /// is `(name, header)`; a header of `None` (not known yet, e.g. standard input, whose
 /// header cannot be read twice) accepts every column, and reading that run then reports
@@ -105,7 +97,7 @@ pub fn default_columns(
     reference: (&str, Option<&[String]>),
     other: (&str, Option<&[String]>),
 ) -> Result<Vec<String>> {
-    let chosen: Vec<String> = estimate_columns()
+    let chosen: Vec<String> = crate::schema::estimate_force_columns()
         .into_iter()
         .filter(|c| {
             [reference.1, other.1]
