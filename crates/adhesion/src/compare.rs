@@ -86,7 +86,7 @@ impl RunData {
     }
 }
 
-/// The default compared columns: the [`estimate_columns`] present in both runs. Each run
+/// The default compared columns: the [`crate::schema::estimate_force_columns`] present in both runs. Each run
 /// is `(name, header)`; a header of `None` (not known yet, e.g. standard input, whose
 /// header cannot be read twice) accepts every column, and reading that run then reports
 /// a missing one.
