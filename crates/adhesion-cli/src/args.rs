@@ -77,16 +77,27 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Estimate(crate::estimate::EstimateArgs),
 
-    /// The main job: simulate → estimate in memory on one scenario (defaults: bundled Mk3,
-    /// 30 m/s, ERRI low track, dry, seed 1, 60 s) and print the estimator's scores
-    /// against the truth. Takes every `simulate` option.
+    /// The main job: simulate → estimate → classify → evaluate in memory on one scenario,
+    /// and print the estimator's R² against the truth and the fused classification's
+    /// accuracy, confusion, detection delays and false alarms, and each method alone.
+    ///
+    /// Without --scenario it runs the built-in main job: the bundled Mk3 at 30 m/s on
+    /// ERRI-low track for 160 s, dry rail with a wet, a low and a very-low patch (600 m
+    /// each, from 900, 2100 and 3300 m), seed 1. Every `simulate` option modifies it: the
+    /// adhesion flags (--condition, --patch, --step-at, --conditions-file) replace its
+    /// adhesion layout (dry, no patches, unless they say otherwise); the others (--speed,
+    /// --duration, --seed, --sensor-preset, --curve, …) change only what they name. The
+    /// first line on standard error says which scenario ran and which of its conditions
+    /// the run reached. --output FILE writes the per-sample classification.
     #[command(allow_negative_numbers = true)]
     Run(crate::run::RunArgs),
 
     /// Classify the adhesion condition sample by sample from a sensor CSV (the estimator
     /// runs inside) or an estimates CSV: indicators (wavelet variance, normalised wavelet
-    /// variance, AR regressor eigenvalue, torque per unit alignment with track data) fused
-    /// by calibrated fuzzy rules into a condition and a confidence.
+    /// variance, AR regressor eigenvalue, measured-slip ratio, torque per unit alignment
+    /// with track data) and the multiple-model tracker (IMM and bank: one linearised
+    /// vehicle model per condition; sensor input only, --no-imm leaves it out) fused by
+    /// calibrated fuzzy rules into a condition and a confidence.
     ///
     /// Output columns: time_s, distance_m, speed_mps, condition, confidence, crisp_class,
     /// the indicators and each method's class coordinate (docs/classify.md).
@@ -106,13 +117,20 @@ pub enum Command {
     /// low-adhesion alarm.
     Summarize(crate::summarize::SummarizeArgs),
 
-    /// Run the pipeline over a grid (conditions × irregularity scales × speeds × seeds) in
-    /// parallel; one summary row per case, flushed in case order; --resume, --shard K/N.
+    /// Run the whole chain (simulate → estimate → classify → score) over a grid
+    /// (conditions × irregularity scales × speeds × seeds × levels × sensor presets ×
+    /// routes) in parallel; one summary row per case, flushed in case order; --resume,
+    /// --shard K/N.
     ///
-    /// Columns: case, condition, irregularity_scale, speed_mps, seed, duration_s, status
-    /// (ok or the error), r2_ws{1..4}_force_lat, r2_ws{1..4}_torque_yaw, flange_samples,
-    /// run_time_s (the only column that depends on the machine). Exit status: the number
-    /// of failed cases (capped at 100).
+    /// Columns (63 with the four bundled classes; docs/file-formats.md lists each): the
+    /// case (case, condition, irregularity_scale, speed_mps, seed, duration_s), status (ok
+    /// or the error), R² per channel (r2_ws{1..4}_force_lat, r2_ws{1..4}_torque_yaw),
+    /// flange_samples, the fused classification (accuracy, low_alarm_accuracy, changes,
+    /// changes_detected, median delays, false alarms and exposure, and the same for the
+    /// low-adhesion alarm), each method's accuracy_<method> and
+    /// low_alarm_accuracy_<method>, the confusion counts n_<truth>_as_<class>, then
+    /// irregularity_level, sensor_preset, route and run_time_s (the only column that
+    /// depends on the machine). Exit status: the number of failed cases (capped at 100).
     Sweep(crate::sweep::SweepArgs),
 
     /// Join the summary files of a sharded sweep into one, in case order.

@@ -4,14 +4,18 @@
 //! and accuracy, confusion, detection delays and false alarms of the classification (for
 //! the fusion and for each method alone).
 //!
-//! Without `--scenario` and without any adhesion flag it runs the built-in main-job
-//! scenario (fixtures/scenarios/main-job.toml: 160 s at 30 m/s, dry with a wet, a low and
-//! a very-low patch).
+//! Without `--scenario` the scenario is the built-in main job
+//! (fixtures/scenarios/main-job.toml: 160 s at 30 m/s, ERRI-low track, dry with a wet, a
+//! low and a very-low patch); every `simulate` flag modifies it. The adhesion flags
+//! (`--condition`, `--patch`, `--step-at`, `--conditions-file`) replace its adhesion layout
+//! (dry and no patches unless the flags say otherwise); the other flags (speed, duration,
+//! seed, track, sensors, …) change only what they name. The first line on standard error
+//! says which scenario ran and which of its conditions the run reached.
 
 use crate::args::ClassifyOptions;
 use crate::scenario_args::SimulateArgs;
 use adhesion::Feed;
-use adhesion::io::{OutputTarget, write_all};
+use adhesion::io::{Output, OutputTarget, write_all};
 use adhesion::sweep::ChainSetup;
 use anyhow::{Context, Result, bail};
 use clap::Args;
@@ -23,7 +27,7 @@ use vehicle_dynamics::{ScenarioFile, Simulation};
 /// scoring options.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The scenario (same options as `simulate`; its --output is ignored here).
+    /// The scenario (the options of `simulate`; --output is the per-sample classification).
     #[command(flatten)]
     pub scenario: SimulateArgs,
     /// Estimator tuning TOML; default fixtures/estimator/default.toml.
@@ -60,11 +64,9 @@ pub struct RunArgs {
     pub classification_scores: Option<std::path::PathBuf>,
 }
 
-/// Whether the user said anything about adhesion or the scenario (else the main-job
-/// scenario is used).
-fn scenario_given(a: &SimulateArgs) -> bool {
-    a.scenario.is_some()
-        || a.condition.is_some()
+/// Whether the user gave any adhesion flag (it replaces the main job's adhesion layout).
+fn adhesion_given(a: &SimulateArgs) -> bool {
+    a.condition.is_some()
         || a.step_at.is_some()
         || !a.patches.is_empty()
         || a.conditions_file.is_some()
@@ -72,12 +74,23 @@ fn scenario_given(a: &SimulateArgs) -> bool {
 
 /// Runs the command.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let default = if scenario_given(&args.scenario) {
-        ScenarioFile::default()
+    let mut main_job = adhesion::scenarios::main_job()?;
+    let label = if args.scenario.scenario.is_some() {
+        "the given scenario"
+    } else if adhesion_given(&args.scenario) {
+        main_job.adhesion = ScenarioFile::default().adhesion;
+        "the main job with the adhesion of the flags"
     } else {
-        adhesion::scenarios::main_job()?
+        "the built-in main job"
     };
-    let resolved = crate::scenario_args::resolve_over(&args.scenario, default)?;
+    let output = match args.scenario.output.as_deref() {
+        Some("-") => bail!(
+            "run --output: give a file for the per-sample classification (the report is on standard output)"
+        ),
+        Some(p) => Some(Output::open(&OutputTarget::parse(p))?),
+        None => None,
+    };
+    let resolved = crate::scenario_args::resolve_over(&args.scenario, main_job)?;
     let sc = &resolved.scenario;
     let sim = Simulation::new(sc).context("simulation")?;
     let dt = 1.0 / sc.sample_rate_hz;
@@ -106,8 +119,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
     };
     let build_s = started.elapsed().as_secs_f64();
     let started = std::time::Instant::now();
-    let out = setup.run(&sim, sc, None)?;
+    let (out, rows) = match output {
+        Some(mut file) => {
+            let out = setup.run(&sim, sc, Some(&mut file))?;
+            (out, Some(file))
+        }
+        None => (setup.run(&sim, sc, None)?, None),
+    };
     let elapsed = started.elapsed().as_secs_f64();
+    if out.fused.samples == 0 {
+        bail!("the run produced no samples");
+    }
+    if let Some(file) = rows {
+        file.commit()?;
+    }
     if let Some(p) = &args.scores {
         write_all(
             &OutputTarget::File(p.clone()),
@@ -122,6 +147,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         eprint!(
             "{}",
             adhesion::report::run_banner(
+                label,
                 sc,
                 &out,
                 args.track,
@@ -130,9 +156,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 elapsed
             )
         );
-    }
-    if out.fused.samples == 0 {
-        bail!("the run produced no samples");
     }
     // Through a locked handle with errors propagated (a closed pipe ends quietly in main).
     let text = adhesion::report::run_report(&out, &setup.calibration, args.score_settle);

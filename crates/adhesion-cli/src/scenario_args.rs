@@ -79,13 +79,12 @@ pub struct SimulateArgs {
     /// Constant gyro bias [rad/s], −1–1. Default 0.
     #[arg(long, value_parser = float_in(-1.0, 1.0, "rad/s"))]
     pub gyro_bias: Option<f64>,
-    /// Sensor error preset: ideal (white noise and the biases above only: the default),
-    /// mems (a low-cost uncalibrated MEMS IMU: per-sensor offsets ±0.3 m/s² and ±17.5
+    /// Sensor error preset: ideal (white noise and the biases above only), mems (a low-cost uncalibrated MEMS IMU: per-sensor offsets ±0.3 m/s² and ±17.5
     /// mrad/s, scale factor ±2 %, misalignment ±0.02 rad, bias random walk and
     /// instability, drift, quantisation, noise ×1.5 plus the data-sheet density) or
     /// tactical (an ADIS16495-class IMU). Per-sensor values are drawn from --seed; the
     /// scenario's [sensors] section overrides any of them (docs/file-formats.md), the
-    /// values and their sources are in docs/vehicle-dynamics.md.
+    /// values and their sources are in docs/vehicle-dynamics.md. Default ideal.
     #[arg(long, value_parser = crate::args::parse_preset)]
     pub sensor_preset: Option<SensorPreset>,
     /// Run-in simulated before t = 0 and not recorded [s], 0–60. Default 3.
@@ -103,10 +102,12 @@ pub struct SimulateArgs {
     /// --curve); it must cover the whole run.
     #[arg(long, conflicts_with = "curves")]
     pub track_file: Option<PathBuf>,
-    /// Output CSV file, or - for standard output. A file is written atomically, with a
-    /// sidecar FILE.scenario.toml (and FILE.vehicle.toml, FILE.conditions.toml).
-    #[arg(long, short, default_value = "-")]
-    pub output: String,
+    /// Output CSV file, or - for standard output. `simulate`: the sensor CSV (default -),
+    /// written atomically with a sidecar FILE.scenario.toml (and FILE.vehicle.toml,
+    /// FILE.conditions.toml). `run`: the per-sample classification (the `classify`
+    /// columns plus truth_ws1; default none).
+    #[arg(long, short)]
+    pub output: Option<String>,
     /// Do not print the run summary on standard error.
     #[arg(long, short)]
     pub quiet: bool,
@@ -224,6 +225,35 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
     match &args.scenario {
         Some(p) => resolve_scenario(file)
             .with_context(|| format!("in scenario file {} (with the flags given)", p.display())),
-        None => Ok(resolve_scenario(file)?),
+        None => resolve_scenario(file).map_err(|e| name_the_flag(e, args)),
     }
+}
+
+/// A condition name refused while no scenario file was given came from a flag: say
+/// which (`--condition`, the k-th `--patch`, `--step-to`) instead of the scenario key.
+fn name_the_flag(e: adhesion::Error, args: &SimulateArgs) -> anyhow::Error {
+    let Some(vehicle_dynamics::VehicleError::Condition { field, source }) =
+        e.find::<vehicle_dynamics::VehicleError>()
+    else {
+        return e.into();
+    };
+    let flag = match field.as_str() {
+        "adhesion.default" => "--condition".to_string(),
+        "adhesion.step_to" => "--step-to".to_string(),
+        f => match f
+            .strip_prefix("adhesion.patches[")
+            .and_then(|r| r.split(']').next())
+            .and_then(|k| k.parse::<usize>().ok())
+            .and_then(|k| args.patches.get(k).map(|p| (k, p)))
+        {
+            Some((k, p)) => format!("--patch {p} (patch {})", k + 1),
+            None => return e.into(),
+        },
+    };
+    let hint = if args.conditions_file.is_some() {
+        ""
+    } else {
+        "; add a condition with --conditions-file"
+    };
+    anyhow::anyhow!("{flag}: {source}{hint}")
 }

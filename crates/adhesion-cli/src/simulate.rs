@@ -27,10 +27,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         };
         anyhow::Error::new(e).context(origin)
     })?;
-    let target = OutputTarget::parse(&args.output);
+    let output = args.output.as_deref().unwrap_or("-");
+    let target = OutputTarget::parse(output);
     let mut out = Output::open(&target)?;
     let started = std::time::Instant::now();
-    let summary = adhesion::stream::simulate_csv(&sim, &sc.adhesion.names, &mut out, &args.output)?;
+    let summary = adhesion::stream::simulate_csv(&sim, &sc.adhesion.names, &mut out, output)?;
     let elapsed = started.elapsed().as_secs_f64();
     // Sidecars belong next to a regular file, not to a device such as /dev/null.
     if let OutputTarget::File(path) = &target

@@ -153,6 +153,13 @@ fn psd_of_sinusoids_peaks_at_their_frequencies_with_closed_form_level() {
         assert!(rel(power, amp * amp / 2.0) < 1e-9, "{col}: {power}");
     }
     assert!(err.contains("29 segments"), "{err}");
+    // The summary's peak carries the column's unit squared per hertz (#17).
+    assert!(
+        err.contains("x_n: peak ") && err.contains(" N²/Hz at 2.5 Hz"),
+        "{err}"
+    );
+    assert!(err.contains(" m²/Hz at 7.5 Hz"), "{err}");
+    assert!(!err.contains("unit²"), "{err}");
 }
 
 #[test]

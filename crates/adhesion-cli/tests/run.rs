@@ -174,3 +174,72 @@ fn run_refuses_a_condition_outside_the_calibration() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// A run too short to reach the main job's patches says so, writes the per-sample
+/// classification with --output, and prints no NaN and no empty confusion rows (#17).
+#[test]
+fn a_short_run_names_what_it_reaches_and_writes_its_classification() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = dir.path().join("adhesion.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args([
+            "run",
+            "--duration",
+            "12",
+            "--output",
+            rows.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("run: the built-in main job: 12 s (0.36 km)"),
+        "{err}"
+    );
+    assert!(err.contains("adhesion dry ("), "{err}");
+    assert!(
+        err.contains("the scenario's wet, low, very-low lie beyond the 0.36 km"),
+        "{err}"
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("NaN"), "{text}");
+    assert!(!text.lines().any(|l| l.starts_with("wet ")), "{text}");
+    assert!(text.contains("no change of truth in this run"), "{text}");
+    let csv = std::fs::read_to_string(&rows).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("time_s,distance_m,speed_mps,condition,confidence"));
+    assert!(header.ends_with(",truth_ws1"), "{header}");
+    assert_eq!(lines.count(), 12 * 200, "one row per sample at 200 Hz");
+}
+
+/// Adhesion flags replace the main job's adhesion layout and keep the rest of it.
+#[test]
+fn adhesion_flags_replace_the_main_jobs_layout() {
+    let out = Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args(["run", "--condition", "wet", "--duration", "12", "--no-imm"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("run: the main job with the adhesion of the flags: 12 s (0.36 km) at 30-30 m/s, adhesion wet ("),
+        "{err}"
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.lines().any(|l| l.starts_with("wet ")), "{text}");
+    assert!(!text.lines().any(|l| l.starts_with("dry ")), "{text}");
+}
+
+/// `run --output -` is refused (the report is on standard output), before any work.
+#[test]
+fn run_output_to_standard_output_is_refused() {
+    let out = Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+        .args(["run", "--output", "-"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("run --output: give a file"), "{err}");
+}

@@ -274,3 +274,67 @@ fn sensor_preset_flag_and_its_sidecar() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("use ideal, mems or tactical"), "{err}");
 }
+
+/// An unknown condition names the flag that gave it, once (no cause printed twice), and the
+/// known names; from a scenario file, the key (#17). No output file is left behind.
+#[test]
+fn an_unknown_condition_names_its_flag_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_csv = dir.path().join("s.csv");
+    let o = out_csv.to_str().unwrap();
+    for (args, want) in [
+        (
+            vec!["--condition", "icy"],
+            "error: --condition: unknown adhesion condition 'icy' (known: dry, wet, low, very-low); add a condition with --conditions-file\n",
+        ),
+        (
+            vec!["--patch", "10:20:wet", "--patch", "30:40:icy"],
+            "error: --patch 30:40:icy (patch 2): unknown adhesion condition 'icy'",
+        ),
+        (
+            vec!["--step-at", "2", "--step-to", "icy"],
+            "error: --step-to: unknown adhesion condition 'icy'",
+        ),
+    ] {
+        let out = cli()
+            .args(["simulate", "-q", "--duration", "5", "--output", o])
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.starts_with(want), "{args:?}: {err}");
+        assert_eq!(
+            err.matches("unknown adhesion condition").count(),
+            1,
+            "{err}"
+        );
+        assert!(!out_csv.exists());
+    }
+    let sc = dir.path().join("sc.toml");
+    std::fs::write(
+        &sc,
+        "duration_s = 5.0\n[speed]\nconstant_mps = 30.0\n[adhesion]\ndefault = \"icy\"\n",
+    )
+    .unwrap();
+    let out = cli()
+        .args([
+            "simulate",
+            "-q",
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--output",
+            o,
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("caused by: adhesion.default\n"), "{err}");
+    assert_eq!(
+        err.matches("unknown adhesion condition 'icy'").count(),
+        1,
+        "{err}"
+    );
+    assert!(!dir.path().join("s.csv").exists());
+}

@@ -105,12 +105,16 @@ pub fn report(e: &Evaluation) -> String {
         "\nchanges of truth (all four wheelsets on the new condition; delay from that and from wheelset 1's entry):"
     );
     write_changes(&mut s, c);
-    let _ = writeln!(
-        s,
-        "detected {hit} of {n}; median delay {} s (from wheelset 1's entry {} s)",
-        fmt_opt(c.median_delay_s(None, false), 3),
-        fmt_opt(c.median_delay_s(None, true), 3)
-    );
+    if n == 0 {
+        let _ = writeln!(s, "detected 0 of 0: no change of truth in this run");
+    } else {
+        let _ = writeln!(
+            s,
+            "detected {hit} of {n}; median delay {} (from wheelset 1's entry {})",
+            delay_text(c.median_delay_s(None, false), hit),
+            delay_text(c.median_delay_s(None, true), hit)
+        );
+    }
     let (fa, km) = c.false_alarms_on(|_| true);
     let _ = writeln!(
         s,
@@ -153,20 +157,20 @@ pub fn report(e: &Evaluation) -> String {
     let _ = writeln!(s, "accuracy: {}", fmt_opt(b.accuracy(), 4));
     write_confusion(&mut s, b);
     let (n, hit) = b.detected(Some(1));
-    let _ = writeln!(
-        s,
-        "entries into low adhesion: detected {hit} of {n} (rate {}); median delay {} s (from wheelset 1's entry {} s)",
-        fmt_opt(
-            if n > 0 {
-                hit as f64 / n as f64
-            } else {
-                f64::NAN
-            },
-            3
-        ),
-        fmt_opt(b.median_delay_s(Some(1), false), 3),
-        fmt_opt(b.median_delay_s(Some(1), true), 3)
-    );
+    if n == 0 {
+        let _ = writeln!(
+            s,
+            "entries into low adhesion: none in this run (nothing to detect)"
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "entries into low adhesion: detected {hit} of {n} (rate {:.3}); median delay {} (from wheelset 1's entry {})",
+            hit as f64 / n as f64,
+            delay_text(b.median_delay_s(Some(1), false), hit),
+            delay_text(b.median_delay_s(Some(1), true), hit)
+        );
+    }
     let (fa, km) = b.false_alarms_on(|i| i == 0);
     let _ = writeln!(
         s,
@@ -196,12 +200,33 @@ fn write_confusion(s: &mut String, sc: &Scores) {
         let _ = write!(s, " {n:>width$}");
     }
     let _ = writeln!(s, " {:>width$}", "recall");
+    let mut absent = Vec::new();
     for ((n, row), r) in sc.class_names.iter().zip(&sc.confusion).zip(sc.recall()) {
+        if row.iter().all(|v| *v == 0) {
+            absent.push(n.as_str());
+            continue;
+        }
         let _ = write!(s, "{n:<width$}");
         for v in row {
             let _ = write!(s, " {v:>width$}");
         }
         let _ = writeln!(s, " {:>width$}", fmt_opt(r, 4));
+    }
+    if !absent.is_empty() {
+        let _ = writeln!(
+            s,
+            "(no scored samples of {} in the truth: no row)",
+            absent.join(", ")
+        );
+    }
+}
+
+/// A median delay, or why there is none: no change of truth to detect, or none detected.
+fn delay_text(v: f64, changes: usize) -> String {
+    match (v.is_nan(), changes) {
+        (false, _) => format!("{v:.3} s"),
+        (true, 0) => "n/a (no change of truth in this run)".to_string(),
+        (true, _) => "n/a (none detected)".to_string(),
     }
 }
 
@@ -264,14 +289,21 @@ pub fn run_report(o: &Outcome, calibration: &Calibration, r2_settle_s: f64) -> S
     );
     for (k, (name, acc)) in names.iter().zip(&o.r2).enumerate() {
         let unit = if k < 4 { "N" } else { "N·m" };
-        let _ = writeln!(
-            so,
-            "{:<18} {:>8.3} {:>10.0} {unit:<3} {:>8.0} {unit}",
-            name,
-            acc.value(),
-            acc.rms_true(),
-            acc.rms_error()
-        );
+        match acc.undefined_reason() {
+            None => {
+                let _ = writeln!(
+                    so,
+                    "{:<18} {:>8.3} {:>10.0} {unit:<3} {:>8.0} {unit}",
+                    name,
+                    acc.value(),
+                    acc.rms_true(),
+                    acc.rms_error()
+                );
+            }
+            Some(why) => {
+                let _ = writeln!(so, "{name:<18} {:>8}  ({why})", "n/a");
+            }
+        }
     }
     let _ = writeln!(so);
     let in_rules = |w: bool| -> String {
@@ -296,22 +328,38 @@ pub fn run_report(o: &Outcome, calibration: &Calibration, r2_settle_s: f64) -> S
         "{:<12} {:>9} {:>12} {:>16} {:>14}",
         "method", "accuracy", "low alarm", "median delay s", "false/km"
     );
-    let row = |so: &mut String, name: &str, e: &Evaluation| {
+    let mut undefined = false;
+    let mut row = |so: &mut String, name: &str, e: &Evaluation| {
         let s = e.summary();
         let get = |k: &str| s.iter().find(|(n, _)| n == k).map_or(f64::NAN, |x| x.1);
+        let cell = |v: f64, scale: f64, digits: usize, unit: &str| {
+            if v.is_nan() {
+                "n/a".to_string()
+            } else {
+                format!("{:.digits$}{unit}", scale * v)
+            }
+        };
+        let delay = get("median_delay_s");
+        undefined |= delay.is_nan();
         let _ = writeln!(
             so,
-            "{:<12} {:>8.1}% {:>11.1}% {:>16.2} {:>14.2}",
+            "{:<12} {:>9} {:>12} {:>16} {:>14}",
             name,
-            100.0 * get("accuracy"),
-            100.0 * get("low_alarm_accuracy"),
-            get("median_delay_s"),
-            get("false_alarms_per_km")
+            cell(get("accuracy"), 100.0, 1, "%"),
+            cell(get("low_alarm_accuracy"), 100.0, 1, "%"),
+            cell(delay, 1.0, 2, ""),
+            cell(get("false_alarms_per_km"), 1.0, 2, "")
         );
     };
     row(&mut so, "fused", &o.fused);
     for (m, e) in &o.methods {
         row(&mut so, m.name(), e);
+    }
+    if undefined {
+        let _ = writeln!(
+            so,
+            "n/a: no change of truth in this run, or none detected by that method"
+        );
     }
     so
 }
@@ -381,9 +429,11 @@ pub fn calibration_summary(fit: &crate::train::CalibrationFit, elapsed_s: f64) -
     s
 }
 
-/// The line `run` reports on standard error: the scenario, the mode, the model-building
-/// and running times, and each wheelset's first flange contact.
+/// The lines `run` reports on standard error: which scenario runs (`scenario_label`, e.g.
+/// "the built-in main job"), its conditions that the run reaches and those it does not, the
+/// mode, the model-building and running times, and each wheelset's first flange contact.
 pub fn run_banner(
+    scenario_label: &str,
     sc: &vehicle_dynamics::Scenario,
     o: &Outcome,
     track: bool,
@@ -392,18 +442,35 @@ pub fn run_banner(
     elapsed_s: f64,
 ) -> String {
     let (v0, v1) = sc.speed.range();
+    let length_m = sc.speed.distance(sc.duration_s);
+    let names = &sc.adhesion.names;
+    let met = sc.adhesion.conditions_between(0.0, length_m);
+    let missed: Vec<&str> = (0..names.len())
+        .filter(|k| !met.contains(k))
+        .map(|k| names[k].as_str())
+        .collect();
+    let met: Vec<&str> = met.iter().map(|&k| names[k].as_str()).collect();
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "run: {} s at {v0}-{v1} m/s, adhesion {} (seed {}, irregularity x{}); {} mode{}; models built in {build_s:.2} s; simulate + estimate + classify {elapsed_s:.2} s ({:.0}x real time)",
+        "run: {scenario_label}: {} s ({:.2} km) at {v0}-{v1} m/s, adhesion {} (seed {}, irregularity x{}); {} mode{}; models built in {build_s:.2} s; simulate + estimate + classify {elapsed_s:.2} s ({:.0}x real time)",
         sc.duration_s,
-        sc.adhesion.names.join("/"),
+        length_m / 1000.0,
+        met.join("/"),
         sc.seed,
         sc.irregularity_scale,
         if track { "track-data" } else { "standalone" },
         if imm { "" } else { ", no IMM" },
         sc.duration_s / elapsed_s.max(1e-9)
     );
+    if !missed.is_empty() {
+        let _ = writeln!(
+            s,
+            "note: the scenario's {} lie beyond the {:.2} km this run covers (a longer --duration reaches them)",
+            missed.join(", "),
+            length_m / 1000.0
+        );
+    }
     for (i, first) in o.summary.first_flange_contact.iter().enumerate() {
         if let Some((t, x)) = first {
             let _ = writeln!(
@@ -431,10 +498,22 @@ pub fn estimate_summary(summary: &crate::stream::EstimateSummary, settle_s: f64)
     let mut s = String::new();
     if let Some(acc) = &summary.r2 {
         let _ = write!(s, "R² after {settle_s} s settling:");
+        let mut why = None;
         for (n, a) in crate::schema::channel_names().iter().zip(acc) {
-            let _ = write!(s, " {n}={:.3}", a.value());
+            match a.undefined_reason() {
+                None => {
+                    let _ = write!(s, " {n}={:.3}", a.value());
+                }
+                Some(w) => {
+                    let _ = write!(s, " {n}=n/a");
+                    why = why.or(Some(w));
+                }
+            }
         }
         s.push('\n');
+        if let Some(w) = why {
+            let _ = writeln!(s, "R² n/a: {w}");
+        }
     }
     let _ = writeln!(
         s,

@@ -182,3 +182,65 @@ pub fn format_adhesion_row(
 pub fn case_output_header(classes: &[String]) -> String {
     format!("{},truth_ws1", adhesion_header(classes))
 }
+/// The unit a column name's suffix stands for (the house convention: SI, unit suffix in
+/// every name), as printed in reports: `ws1_acc_lat_mps2` → `m/s²`; `None` for a name
+/// without a known suffix.
+pub fn unit_of(column: &str) -> Option<&'static str> {
+    // Longest suffixes first, so `_mps2` is not read as `_s` nor `_radps` as `_s`.
+    const UNITS: [(&str, &str); 12] = [
+        ("_per_s", "1/s"),
+        ("_radps", "rad/s"),
+        ("_1pm", "1/m"),
+        ("_mps2", "m/s²"),
+        ("_mps", "m/s"),
+        ("_rad", "rad"),
+        ("_nm", "N·m"),
+        ("_hz", "Hz"),
+        ("_kg", "kg"),
+        ("_n", "N"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ];
+    UNITS
+        .iter()
+        .find(|(suffix, _)| column.ends_with(suffix))
+        .map(|(_, unit)| *unit)
+}
+
+/// The unit of a one-sided power spectral density of `column`: `(m/s²)²/Hz`, `N²/Hz`; for
+/// a column without a unit suffix, `(unit of column)²/Hz` spelled out.
+pub fn psd_unit_of(column: &str) -> String {
+    match unit_of(column) {
+        Some(u) if u.chars().all(char::is_alphabetic) => format!("{u}²/Hz"),
+        Some(u) => format!("({u})²/Hz"),
+        None => format!("({column}'s unit)²/Hz"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{psd_unit_of, unit_of};
+
+    #[test]
+    fn units_from_column_suffixes() {
+        for (column, unit) in [
+            ("ws1_acc_lat_mps2", Some("m/s²")),
+            ("speed_mps", Some("m/s")),
+            ("ws1_yaw_rate_radps", Some("rad/s")),
+            ("ws1_force_lat_est_n", Some("N")),
+            ("ws1_torque_yaw_true_nm", Some("N·m")),
+            ("ws1_lat_true_m", Some("m")),
+            ("time_s", Some("s")),
+            ("regressor_real_per_s", Some("1/s")),
+            ("curvature_1pm", Some("1/m")),
+            ("wavelet_var_log10", None),
+            ("condition", None),
+        ] {
+            assert_eq!(unit_of(column), unit, "{column}");
+        }
+        assert_eq!(psd_unit_of("ws1_force_lat_est_n"), "N²/Hz");
+        assert_eq!(psd_unit_of("ws1_acc_lat_mps2"), "(m/s²)²/Hz");
+        assert_eq!(psd_unit_of("ws1_torque_yaw_est_nm"), "(N·m)²/Hz");
+        assert_eq!(psd_unit_of("x"), "(x's unit)²/Hz");
+    }
+}

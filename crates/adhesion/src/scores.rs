@@ -40,6 +40,16 @@ impl R2Acc {
             1.0 - self.sse / sst
         }
     }
+    /// Why [`R2Acc::value`] is NaN, for a report: `None` when it is defined.
+    pub fn undefined_reason(&self) -> Option<&'static str> {
+        if self.n < 2.0 {
+            Some("fewer than 2 samples after the settling time")
+        } else if self.sum_sq - self.sum * self.sum / self.n <= 0.0 {
+            Some("the truth is constant (SST = 0)")
+        } else {
+            None
+        }
+    }
     /// Samples pushed.
     pub fn samples(&self) -> f64 {
         self.n

@@ -146,6 +146,11 @@ impl SweepSummary {
             .iter()
             .map(str::to_string)
             .collect();
+        if headers.iter().all(String::is_empty) {
+            bail!(
+                "{name}: the file is empty (no header line); give the summary file a finished `adhesion-cli sweep --output` wrote"
+            );
+        }
         for need in ["status", "condition", "speed_mps", "irregularity_scale"] {
             if !headers.iter().any(|h| h == need) {
                 bail!(
@@ -520,6 +525,14 @@ case,condition,irregularity_scale,speed_mps,status,accuracy,accuracy_slip,n_dry_
     fn refuses_what_is_not_a_summary() {
         let e = SweepSummary::read("time_s,a\n0,1\n".as_bytes(), "x.csv").unwrap_err();
         assert!(e.to_string().contains("(no 'status' column)"), "{e}");
+        for empty in ["", "\n", "\r\n"] {
+            let e = SweepSummary::read(empty.as_bytes(), "x.csv").unwrap_err();
+            assert!(
+                e.to_string()
+                    .contains("x.csv: the file is empty (no header line)"),
+                "{empty:?}: {e}"
+            );
+        }
         let head = "status,condition,speed_mps,irregularity_scale";
         let e =
             SweepSummary::read(format!("{head}\nok,dry,30,1\n").as_bytes(), "x.csv").unwrap_err();

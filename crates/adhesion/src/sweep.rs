@@ -57,6 +57,28 @@ pub struct Case {
     pub spec: CaseSpec,
 }
 
+impl Case {
+    /// The summary columns that identify the case, with the values its row holds (the
+    /// row writer and the `--resume` check both use them).
+    pub fn key_cells(&self) -> [(&'static str, String); 9] {
+        let c = &self.spec;
+        [
+            ("case", self.index.to_string()),
+            ("condition", c.condition.clone()),
+            ("irregularity_scale", c.irregularity_scale.to_string()),
+            ("speed_mps", c.speed_mps.to_string()),
+            ("seed", c.seed.to_string()),
+            ("duration_s", c.duration_s.to_string()),
+            (
+                "irregularity_level",
+                c.irregularity_level.name().to_string(),
+            ),
+            ("sensor_preset", c.sensor_preset.name().to_string()),
+            ("route", c.route.name().to_string()),
+        ]
+    }
+}
+
 impl SweepPlan {
     /// Checks the grid.
     ///
@@ -361,21 +383,19 @@ impl SummaryLayout {
                 )
             }
         };
-        let c = &case.spec;
+        let [
+            i,
+            condition,
+            scale,
+            speed,
+            seed,
+            duration,
+            level,
+            preset,
+            route,
+        ] = case.key_cells().map(|(_, v)| v);
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{:.3}\n",
-            case.index,
-            c.condition,
-            c.irregularity_scale,
-            c.speed_mps,
-            c.seed,
-            c.duration_s,
-            status,
-            rest,
-            c.irregularity_level.name(),
-            c.sensor_preset.name(),
-            c.route.name(),
-            run_time_s
+            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{run_time_s:.3}\n"
         )
     }
 }
@@ -477,18 +497,29 @@ pub fn completed_rows(
         Some(_) => bail!("--resume: {name} has another header; it is not this sweep's output"),
         None => bail!("--resume: {name} is empty"),
     }
+    let columns: Vec<&str> = header.split(',').collect();
+    let differs = "the grid or shard differs from the interrupted sweep: resume with the same grid flags, or write to a new --output";
     let mut n = 0;
     for (k, rec) in records.enumerate() {
-        let idx: usize = rec
-            .ok()
-            .and_then(|r| r.get(0).and_then(|c| c.parse().ok()))
-            .with_context(|| format!("--resume: {name}: line {} has no case index", k + 2))?;
-        if expected.get(k).map(|c| c.index) != Some(idx) {
+        let line = k + 2;
+        let rec = rec.with_context(|| format!("--resume: {name}: line {line}"))?;
+        let Some(case) = expected.get(k) else {
             bail!(
-                "--resume: {name}: line {} is case {idx}, expected case {:?}; the grid or shard differs from the interrupted sweep",
-                k + 2,
-                expected.get(k).map(|c| c.index)
+                "--resume: {name}: line {line} is one row more than this grid's {} cases; {differs}",
+                expected.len()
             );
+        };
+        for (column, want) in case.key_cells() {
+            let Some(at) = columns.iter().position(|c| *c == column) else {
+                continue;
+            };
+            let have = rec.get(at).unwrap_or("");
+            if have != want {
+                bail!(
+                    "--resume: {name}: line {line} has {column} = {have}, but case {} of this grid has {column} = {want}; {differs}",
+                    case.index
+                );
+            }
         }
         n += 1;
     }
@@ -646,7 +677,27 @@ mod tests {
         let e = completed_rows("f", &format!("{h}\n1,dry,1\n"), h, &cases).unwrap_err();
         assert!(
             e.to_string()
-                .contains("line 2 is case 1, expected case Some(0)"),
+                .contains("line 2 has case = 1, but case 0 of this grid has case = 0"),
+            "{e}"
+        );
+        // Same case numbers, another grid: refused on the first differing column.
+        let e = completed_rows("f", &format!("{h}\n0,wet,1\n"), h, &cases).unwrap_err();
+        assert!(
+            e.to_string().contains(
+                "line 2 has condition = wet, but case 0 of this grid has condition = dry; the grid or shard differs"
+            ),
+            "{e}"
+        );
+        // More complete rows than the grid has cases.
+        let rows: String = cases
+            .iter()
+            .map(|c| format!("{},{},1\n", c.index, c.spec.condition))
+            .chain(std::iter::once("8,dry,1\n".to_string()))
+            .collect();
+        let e = completed_rows("f", &format!("{h}\n{rows}"), h, &cases).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("line 10 is one row more than this grid's 8 cases"),
             "{e}"
         );
         let a = (String::from("a"), format!("{h}\n2,x,1\n0,x,1\n"));

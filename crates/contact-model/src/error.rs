@@ -70,7 +70,7 @@ pub enum ContactError {
         name: String,
     },
     /// A parameter of a named adhesion condition is invalid.
-    #[error("adhesion condition '{condition}': {source}")]
+    #[error("adhesion condition '{condition}'")]
     InCondition {
         /// The condition whose parameters are wrong.
         condition: String,

@@ -2,7 +2,7 @@
 //!
 //! Source: J.J. Kalker, "On the rolling contact of two elastic bodies in the presence of dry
 //! friction", PhD thesis, Delft 1967, as tabulated in K.L. Johnson, *Contact Mechanics*
-//! (1985), Table E.3 (reproduced in `shared/design/domain.md` §3). The table gives the
+//! (1985), Table E.3 (reproduced in `docs/domain.md` §3). The table gives the
 //! coefficients at ν = 0, 0.25, 0.5 for a/b = 0.1 … 1 and b/a = 1 … 0.1.
 //!
 //! Interpolation:

@@ -557,11 +557,15 @@ fn user_sets_from_toml() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("mu_zero"), "{e}");
-    // Out of range: condition and field named, range given.
+    // Out of range: condition and field named, range given (the condition in the error,
+    // the field and range in its source: the chain a caller prints).
     let e = AdhesionSet::presets()
         .merge_toml("[conditions.x]\nk_a=1\nk_s=0.1\nmu_0=0.3\nlimit_friction_ratio=1.5\nfriction_decay_s_per_m=0.2\n")
-        .unwrap_err()
-        .to_string();
+        .unwrap_err();
+    let e = std::iter::successors(Some(&e as &dyn std::error::Error), |e| e.source())
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(": ");
     assert!(
         e.contains("'x'") && e.contains("limit_friction_ratio") && e.contains("[0, 1]"),
         "{e}"

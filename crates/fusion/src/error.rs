@@ -149,9 +149,7 @@ pub enum FusionError {
     },
     /// A comparison metric is undefined on the aligned data (e.g. a window where the
     /// reference is constant).
-    #[error(
-        "column {column}: {source} (window starting at grid point {grid_index}, distance {distance_m} m)"
-    )]
+    #[error("column {column}, window starting at grid point {grid_index}, distance {distance_m} m")]
     Metric {
         /// Index of the compared column.
         column: usize,
@@ -222,7 +220,7 @@ pub enum FusionError {
     #[error("calibration: {0}")]
     InvalidCalibration(String),
     /// Building an adhesion model failed (bad design parameter, or no stabilising filter).
-    #[error("adhesion model `{condition}` at {speed_mps} m/s: {source}")]
+    #[error("adhesion model `{condition}` at {speed_mps} m/s")]
     AdhesionModel {
         /// Condition name.
         condition: String,

@@ -18,8 +18,18 @@ pub enum VehicleError {
         range: String,
     },
     /// The contact model refused its inputs.
-    #[error("wheel/rail contact: {0}")]
+    #[error("wheel/rail contact")]
     Contact(#[from] ContactError),
+    /// A scenario field names an adhesion condition the set does not have (or it is
+    /// invalid); `field` is the scenario key, e.g. `adhesion.patches[1].condition`.
+    #[error("{field}")]
+    Condition {
+        /// The scenario key that gave the name.
+        field: String,
+        /// The contact model's refusal (names the condition and the known ones).
+        #[source]
+        source: ContactError,
+    },
     /// A TOML document could not be parsed (unknown or missing key, wrong type).
     #[error("{what}: {message}")]
     Toml {

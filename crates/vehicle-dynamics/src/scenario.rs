@@ -461,6 +461,60 @@ impl AdhesionLayout {
         }
         0
     }
+
+    /// Indices of the conditions met somewhere on `[from_m, to_m)`, ascending (exact: the
+    /// condition is constant between the patches' ends, so one look inside each piece).
+    pub fn conditions_between(&self, from_m: f64, to_m: f64) -> Vec<usize> {
+        let mut cuts: Vec<f64> = std::iter::once(from_m)
+            .chain(self.patches.iter().flat_map(|&(a, b, _)| [a, b]))
+            .filter(|x| *x >= from_m && *x < to_m)
+            .collect();
+        cuts.sort_by(f64::total_cmp);
+        cuts.push(to_m);
+        let mut met: Vec<usize> = cuts
+            .windows(2)
+            .filter(|w| w[1] > w[0])
+            .map(|w| self.condition_at(w[0]))
+            .collect();
+        met.sort_unstable();
+        met.dedup();
+        met
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod layout_tests {
+    use super::AdhesionLayout;
+
+    fn layout() -> AdhesionLayout {
+        AdhesionLayout {
+            names: ["dry", "wet", "low"].map(String::from).to_vec(),
+            // wet 100–200 m, low 150–160 m on top of it (later wins)
+            patches: vec![(100.0, 200.0, 1), (150.0, 160.0, 2)],
+        }
+    }
+
+    #[test]
+    fn conditions_between_is_exact_at_the_patch_ends() {
+        let l = layout();
+        assert_eq!(l.conditions_between(0.0, 100.0), vec![0]);
+        assert_eq!(l.conditions_between(0.0, 100.5), vec![0, 1]);
+        assert_eq!(l.conditions_between(100.0, 150.0), vec![1]);
+        assert_eq!(l.conditions_between(155.0, 158.0), vec![2]);
+        assert_eq!(l.conditions_between(0.0, 1000.0), vec![0, 1, 2]);
+        assert_eq!(l.conditions_between(200.0, 1000.0), vec![0]);
+        // a control: a dense scan gives the same sets
+        for (a, b) in [(0.0, 100.5), (120.0, 155.0), (158.0, 230.0)] {
+            let mut scan: Vec<usize> = (0..=10_000)
+                .map(|k| a + (b - a) * f64::from(k) / 10_001.0)
+                .map(|x| l.condition_at(x))
+                .collect();
+            scan.sort_unstable();
+            scan.dedup();
+            assert_eq!(l.conditions_between(a, b), scan, "[{a}, {b})");
+        }
+    }
 }
 
 /// A validated scenario.
@@ -549,17 +603,28 @@ impl Scenario {
             }
         };
         let a = &file.adhesion;
-        let mut names: Vec<String> = vec![conditions.get(&a.default)?.name().to_string()];
-        let mut index_of = |name: &str| -> Result<usize, VehicleError> {
-            let n = conditions.get(name)?.name().to_string();
-            Ok(match names.iter().position(|x| *x == n) {
-                Some(i) => i,
-                None => {
-                    names.push(n);
-                    names.len() - 1
-                }
-            })
+        // A name that is not in the set: the error names the scenario field that gave it.
+        let lookup = |name: &str, field: &dyn Fn() -> String| {
+            conditions
+                .get(name)
+                .map(|c| c.name().to_string())
+                .map_err(|source| VehicleError::Condition {
+                    field: field(),
+                    source,
+                })
         };
+        let mut names: Vec<String> = vec![lookup(&a.default, &|| "adhesion.default".into())?];
+        let mut index_of =
+            |name: &str, field: &dyn Fn() -> String| -> Result<usize, VehicleError> {
+                let n = lookup(name, field)?;
+                Ok(match names.iter().position(|x| *x == n) {
+                    Some(i) => i,
+                    None => {
+                        names.push(n);
+                        names.len() - 1
+                    }
+                })
+            };
         let mut patches = Vec::new();
         for (k, p) in a.patches.iter().enumerate() {
             check_range(
@@ -583,12 +648,20 @@ impl Scenario {
                     end_m: p.end_m,
                 });
             }
-            patches.push((p.start_m, p.end_m, index_of(&p.condition)?));
+            patches.push((
+                p.start_m,
+                p.end_m,
+                index_of(&p.condition, &|| format!("adhesion.patches[{k}].condition"))?,
+            ));
         }
         match (a.step_at_s, &a.step_to) {
             (Some(t), Some(to)) => {
                 check_range("adhesion.step_at_s", t, 0.0, file.duration_s, false)?;
-                patches.push((speed.distance(t), f64::INFINITY, index_of(to)?));
+                patches.push((
+                    speed.distance(t),
+                    f64::INFINITY,
+                    index_of(to, &|| "adhesion.step_to".into())?,
+                ));
             }
             (None, None) => {}
             _ => {

@@ -124,8 +124,11 @@ impl PsdOut {
         for p in &self.peaks {
             let _ = writeln!(
                 s,
-                "  {}: peak {} unit²/Hz at {} Hz (DC excluded)",
-                p.column, p.density, p.frequency_hz
+                "  {}: peak {} {} at {} Hz (DC excluded)",
+                p.column,
+                p.density,
+                crate::schema::psd_unit_of(&p.column),
+                p.frequency_hz
             );
         }
         s

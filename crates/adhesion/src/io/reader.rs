@@ -88,9 +88,15 @@ impl<R: Read> Read for LineLimit<R> {
     }
 }
 
-/// Where CSV comes from: a file, or standard input for `-`.
+/// Where CSV comes from: a file, or standard input for `-`. Standard input that is a
+/// terminal is refused (a command waiting silently for typed CSV looks hung).
+///
+/// # Errors
+/// The file cannot be opened; `-` while standard input is a terminal.
 pub fn open_source(path: &str) -> Result<(Box<dyn Read>, String)> {
+    use std::io::IsTerminal as _;
     if path == "-" {
+        refuse_terminal(io::stdin().is_terminal())?;
         Ok((Box::new(io::stdin().lock()), "standard input".to_string()))
     } else {
         let f = File::open(path).with_context(|| format!("cannot open {path}"))?;
@@ -99,6 +105,16 @@ pub fn open_source(path: &str) -> Result<(Box<dyn Read>, String)> {
             path.to_string(),
         ))
     }
+}
+
+/// The refusal of [`open_source`] for a terminal on standard input.
+fn refuse_terminal(is_terminal: bool) -> Result<()> {
+    if is_terminal {
+        bail!(
+            "no --input given and standard input is a terminal: give --input FILE, or pipe a CSV into the command (… | adhesion-cli estimate)"
+        );
+    }
+    Ok(())
 }
 
 /// A streaming reader of selected numeric columns.
@@ -359,4 +375,20 @@ pub fn read_track_geometry(path: &str) -> Result<vehicle_dynamics::TrackGeometry
         cols.get("cant_rad"),
     )
     .with_context(|| format!("in track geometry file {path}"))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod terminal_tests {
+    /// A terminal on standard input is refused with a message saying what to do; a pipe
+    /// or a file is read (the command line's "waits silently", issue #17).
+    #[test]
+    fn a_terminal_on_standard_input_is_refused() {
+        let e = super::refuse_terminal(true).unwrap_err().to_string();
+        assert!(
+            e.contains("no --input given and standard input is a terminal: give --input FILE"),
+            "{e}"
+        );
+        assert!(super::refuse_terminal(false).is_ok());
+    }
 }
