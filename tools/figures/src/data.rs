@@ -5,7 +5,9 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use crate::error::{FigureError, Result};
-use crate::spec::{FigureSpec, PanelSpec, SeriesSpec, SeriesStyle, parse_hex_color, resolve};
+use crate::spec::{
+    AxisKind, FigureSpec, PanelSpec, SeriesSpec, SeriesStyle, parse_hex_color, resolve,
+};
 
 /// A CSV file held in memory: header, rows and the line each row starts on.
 #[derive(Debug, Clone)]
@@ -130,10 +132,14 @@ pub struct SeriesData {
     pub label: String,
     /// Points in file order; a NaN coordinate marks a gap.
     pub points: Vec<(f64, f64)>,
+    /// The CSV line of each point (for messages).
+    pub lines: Vec<u64>,
     /// How the points are joined.
     pub style: SeriesStyle,
     /// RGB colour.
     pub color: (u8, u8, u8),
+    /// 0-based index of the `[[panel.series]]` that made this trace.
+    pub origin: usize,
 }
 
 /// What one panel draws.
@@ -146,8 +152,13 @@ pub struct PanelData {
     pub x_range: (f64, f64),
     /// y axis range `(min, max)`, min < max.
     pub y_range: (f64, f64),
-    /// Names for the y ticks 0, 1, 2, ... when a series is categorical.
+    /// Names for the y ticks 0, 1, 2, ... when a series is categorical (or the panel
+    /// gives `y_categories`).
     pub y_categories: Option<Vec<String>>,
+    /// x axis type.
+    pub x_axis: AxisKind,
+    /// y axis type.
+    pub y_axis: AxisKind,
 }
 
 /// What a whole figure draws.
@@ -203,7 +214,7 @@ fn load_panel(
     tables: &mut HashMap<PathBuf, CsvTable>,
 ) -> Result<PanelData> {
     let mut series = Vec::new();
-    let mut y_categories = None;
+    let mut y_categories = panel.y_categories.clone();
     for (s, spec) in panel.series.iter().enumerate() {
         let path = resolve(base_dir, &spec.file);
         if !tables.contains_key(&path) {
@@ -223,6 +234,7 @@ fn load_panel(
             .into_iter()
             .enumerate()
         {
+            trace.origin = s;
             trace.color = spec
                 .color
                 .as_deref()
@@ -234,11 +246,46 @@ fn load_panel(
             y_categories.clone_from(&spec.categories);
         }
     }
+    // A log axis draws positive values only: refuse the others (the points that would be
+    // drawn: inside an explicit x range, or all of them).
+    let drawn_x = |x: f64| panel.x_range.is_none_or(|[a, b]| x >= a && x <= b);
+    for trace in &series {
+        let location = || format!("panel {pn}, series {} ({})", trace.origin + 1, trace.label);
+        for (i, &(x, y)) in trace.points.iter().enumerate() {
+            let bad = if panel.x_axis == AxisKind::Log && x.is_finite() && x <= 0.0 {
+                Some(("x", x))
+            } else if panel.y_axis == AxisKind::Log && y.is_finite() && y <= 0.0 && drawn_x(x) {
+                Some(("y", y))
+            } else {
+                None
+            };
+            if let Some((axis, value)) = bad {
+                return Err(FigureError::NonPositiveOnLog {
+                    path: panel
+                        .series
+                        .get(trace.origin)
+                        .map_or_else(PathBuf::new, |s| resolve(base_dir, &s.file)),
+                    line: trace.lines.get(i).copied().unwrap_or(0),
+                    location: location(),
+                    axis,
+                    value,
+                });
+            }
+        }
+    }
+    // Markers at the ends of an automatic x range would sit on the frame: a panel with a
+    // `points` series gets 5 % of margin each side; lines in time span the data exactly.
+    let x_pad = if panel.series.iter().any(|s| s.style == SeriesStyle::Points) {
+        0.05
+    } else {
+        0.0
+    };
     let x_range = match panel.x_range {
         Some([a, b]) => (a, b),
-        None => padded_extent(
+        None => axis_extent(
             series.iter().flat_map(|s| s.points.iter().map(|p| p.0)),
-            0.0,
+            x_pad,
+            panel.x_axis,
         ),
     };
     // The automatic y range covers the points inside the x range only (an explicit
@@ -260,7 +307,7 @@ fn load_panel(
             let data = padded_extent(ys(), 0.05);
             (data.0.min(-0.5), data.1.max(cats.len() as f64 - 0.5))
         }
-        (None, None) => padded_extent(ys(), 0.05),
+        (None, None) => axis_extent(ys(), 0.05, panel.y_axis),
     };
     // Data such as [-1e308, 1e308] has no finite span; reject it rather than draw garbage.
     for (axis, (lo, hi)) in [("x", x_range), ("y", y_range)] {
@@ -277,6 +324,8 @@ fn load_panel(
         x_range,
         y_range,
         y_categories,
+        x_axis: panel.x_axis,
+        y_axis: panel.y_axis,
     })
 }
 
@@ -298,8 +347,8 @@ pub fn series_from_table(
         .as_deref()
         .map(|g| table.column(g))
         .transpose()?;
-    // (group value, points) in order of first appearance.
-    let mut groups: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    // (group value, points, lines) in order of first appearance.
+    let mut groups: Vec<(String, Vec<(f64, f64)>, Vec<u64>)> = Vec::new();
     for row in 0..table.rows.len() {
         if let (Some(f), Some(col)) = (&spec.filter, fi)
             && !f.equals.matches(table.rows[row].get(col).unwrap_or(""))
@@ -312,14 +361,15 @@ pub fn series_from_table(
             None => table.number(row, yi)? * spec.y_scale,
         };
         let key = gi.map_or("", |g| table.rows[row].get(g).unwrap_or(""));
-        let slot = match groups.iter().position(|(k, _)| k == key) {
+        let slot = match groups.iter().position(|(k, _, _)| k == key) {
             Some(i) => i,
             None => {
-                groups.push((key.to_string(), Vec::new()));
+                groups.push((key.to_string(), Vec::new(), Vec::new()));
                 groups.len() - 1
             }
         };
         groups[slot].1.push((x, y));
+        groups[slot].2.push(table.lines[row]);
     }
     let filter = spec
         .filter
@@ -335,7 +385,7 @@ pub fn series_from_table(
     }
     let base = spec.label.clone().unwrap_or_else(|| spec.y.clone());
     let mut out = Vec::with_capacity(groups.len());
-    for (key, points) in groups {
+    for (key, points, lines) in groups {
         if !points.iter().any(|(x, y)| x.is_finite() && y.is_finite()) {
             let group = if gi.is_some() {
                 format!(" (group `{key}`)")
@@ -356,11 +406,35 @@ pub fn series_from_table(
         out.push(SeriesData {
             label,
             points,
+            lines,
             style: spec.style,
             color: PALETTE[0],
+            origin: 0,
         });
     }
     Ok(out)
+}
+
+/// The automatic range of an axis: [`padded_extent`] on a linear axis; on a log axis the
+/// same in log10 space (padding as a fraction of the decades spanned; a single value gets
+/// half a decade each side). Non-positive values are ignored (they were refused earlier).
+pub fn axis_extent(values: impl Iterator<Item = f64>, pad: f64, kind: AxisKind) -> (f64, f64) {
+    match kind {
+        AxisKind::Log => {
+            let logs: Vec<f64> = values.filter(|v| *v > 0.0).map(f64::log10).collect();
+            if logs.iter().all(|v| !v.is_finite()) {
+                return (1.0, 10.0);
+            }
+            let (lo, hi) = padded_extent(logs.iter().copied(), pad);
+            let (lo, hi) = if hi - lo < 1e-9 {
+                (lo - 0.5, hi + 0.5)
+            } else {
+                (lo, hi)
+            };
+            (10f64.powf(lo), 10f64.powf(hi))
+        }
+        _ => padded_extent(values, pad),
+    }
 }
 
 /// Finite extent of the values, widened by `pad` of the span on each side; a single

@@ -81,6 +81,39 @@ pub enum FigureError {
         /// The given list.
         categories: Vec<String>,
     },
+    /// An axis label or unit is inconsistent (unit without quantity, unit given twice).
+    #[error("{location}: {reason}")]
+    BadLabel {
+        /// Where in the spec (`panel 2, y_unit`).
+        location: String,
+        /// What is wrong and what to do.
+        reason: String,
+    },
+    /// A categorical y axis (series `categories` or panel `y_categories`) with `y_axis = "log"`.
+    #[error(
+        "panel {panel}: a categorical y axis cannot be logarithmic (remove y_axis = \"log\" or the categories)"
+    )]
+    LogWithCategories {
+        /// 1-based panel number.
+        panel: usize,
+    },
+    /// A value that would be drawn on a log axis is zero or negative.
+    #[error(
+        "{path}, line {line}: {location}: {axis} = {value} is not positive and cannot be drawn on the \
+         panel's log {axis} axis; narrow x_range to where the data are positive, or use a linear axis"
+    )]
+    NonPositiveOnLog {
+        /// The CSV file.
+        path: PathBuf,
+        /// 1-based line in the file.
+        line: u64,
+        /// Which series (`panel 1, series 2 (dry)`).
+        location: String,
+        /// `x` or `y`.
+        axis: &'static str,
+        /// The value after scaling.
+        value: f64,
+    },
     /// A colour is not `#rrggbb`.
     #[error("{location}: colour `{value}` is not of the form \"#rrggbb\"")]
     BadColor {

@@ -55,17 +55,24 @@
 //!   `assets/LICENSE-DejaVu.txt`).
 //! - The seed paper, `reference/seed-paper.txt`, for the figures this tool reproduces.
 
+pub mod check;
 pub mod data;
 pub mod error;
 pub mod render;
 pub mod spec;
 pub mod ticks;
+pub mod units;
 
+pub use check::{Finding, TextBox, check_figure, check_labels, check_spec_file, layout_text};
 pub use data::{CsvTable, FigureData, PALETTE, PanelData, SeriesData, load_figure_data};
 pub use error::{FigureError, Result};
-pub use render::{OutputPaths, RenderedFigure, render_figure, render_spec_file, render_to_memory};
-pub use spec::{
-    FigureSpec, FilterValue, LegendPosition, PanelSpec, PathBase, QuickSpec, RowFilter, SeriesSpec,
-    SeriesStyle,
+pub use render::{
+    AxisPlan, OutputPaths, RenderedFigure, plan_axes, plan_axis, render_figure, render_spec_file,
+    render_to_memory,
 };
-pub use ticks::AxisFormat;
+pub use spec::{
+    AxisKind, FigureSpec, FilterValue, LegendPosition, PanelSpec, PathBase, QuickSpec, RowFilter,
+    SeriesSpec, SeriesStyle,
+};
+pub use ticks::{AxisFormat, LogTicks, format_log_tick, log_ticks};
+pub use units::{axis_label, format_unit};

@@ -3,15 +3,18 @@
 //! ```text
 //! figures render SPEC.toml [SPEC.toml ...] [--output-dir DIR]
 //! figures quick --input FILE --x COL --y COL[,COL...] [--group-by COL] --output PATH [--title T]
+//! figures check SPEC.toml [SPEC.toml ...]
 //! ```
-//! Exits 0 on success (printing the files written), 2 on a usage error and 1 on any
-//! other error, with a message naming the file, line and column at fault.
+//! Exits 0 on success (printing the files written, or `ok` per checked spec), 2 on a
+//! usage error and 1 on any other error or failed check, with a message naming the file,
+//! line and column at fault.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use adhesion_figures::{
-    FigureError, FigureSpec, QuickSpec, SeriesStyle, render_figure, render_spec_file,
+    FigureError, FigureSpec, QuickSpec, SeriesStyle, check_spec_file, render_figure,
+    render_spec_file,
 };
 use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -35,6 +38,14 @@ enum Command {
         /// spec's `output` folder.
         #[arg(long)]
         output_dir: Option<PathBuf>,
+    },
+    /// Check specs without writing anything: lay out every text with the renderer's font
+    /// metrics and report text outside the canvas (a clipped title), axes without a label
+    /// and numeric axes without a unit. Needs the specs' CSV files.
+    Check {
+        /// Figure spec files.
+        #[arg(required = true)]
+        specs: Vec<PathBuf>,
     },
     /// Plot columns of one CSV file without writing a spec.
     Quick {
@@ -106,6 +117,32 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 let out = render_spec_file(spec, output_dir.as_deref())
                     .with_context(|| format!("rendering {}", spec.display()))?;
                 println!("{}\n{}", out.svg.display(), out.png.display());
+            }
+        }
+        Command::Check { specs } => {
+            let mut failed = 0;
+            for spec in &specs {
+                // A spec that cannot be loaded counts as failed; the others are still checked.
+                let findings = match check_spec_file(spec) {
+                    Ok(f) => f,
+                    Err(e) => {
+                        let e =
+                            anyhow::Error::new(e).context(format!("checking {}", spec.display()));
+                        eprintln!("error: {}", message(&e));
+                        failed += 1;
+                        continue;
+                    }
+                };
+                if findings.is_empty() {
+                    println!("ok {}", spec.display());
+                }
+                for f in &findings {
+                    eprintln!("{}: {f}", spec.display());
+                }
+                failed += usize::from(!findings.is_empty());
+            }
+            if failed > 0 {
+                anyhow::bail!("{failed} of {} figure specs failed the check", specs.len());
             }
         }
         Command::Quick {

@@ -7,12 +7,14 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, LightPoints};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::data::{FigureData, PanelData, SeriesData, load_figure_data};
 use crate::error::{FigureError, Result};
-use crate::spec::{FigureSpec, LegendPosition, PanelSpec, SeriesStyle};
-use crate::ticks::AxisFormat;
+use crate::spec::{AxisKind, FigureSpec, LegendPosition, PanelSpec, SeriesStyle};
+use crate::ticks::{AxisFormat, format_log_tick, log_labels_plain, log_ticks};
 
 /// The bundled font (DejaVu Sans 2.37, Bitstream Vera licence, see `assets/`).
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -21,7 +23,7 @@ static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
 
 /// Registers the bundled font with plotters once per process.
-fn ensure_font() -> Result<()> {
+pub(crate) fn ensure_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FAMILY, FontStyle::Normal, FONT_BYTES).is_ok()
@@ -56,7 +58,7 @@ pub struct OutputPaths {
 /// Font sizes in pixels, scaled with the image width so that a 2000 px figure does not
 /// have tiny text.
 #[derive(Debug, Clone, Copy)]
-struct Sizes {
+pub(crate) struct Sizes {
     title: f64,
     caption: f64,
     desc: f64,
@@ -119,7 +121,10 @@ pub fn render_to_memory(spec: &FigureSpec, data: &FigureData) -> Result<Rendered
 
 /// Runs a drawing closure, turning both its error and any panic inside plotters into a
 /// [`FigureError`].
-fn guarded(format: &'static str, f: impl FnOnce() -> Result<(), DrawError>) -> Result<()> {
+pub(crate) fn guarded(
+    format: &'static str,
+    f: impl FnOnce() -> Result<(), DrawError>,
+) -> Result<()> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(Ok(())) => Ok(()),
         Ok(Err(DrawError(message))) => Err(FigureError::Draw { format, message }),
@@ -135,7 +140,7 @@ fn guarded(format: &'static str, f: impl FnOnce() -> Result<(), DrawError>) -> R
 }
 
 /// plotters' error, as text (its type depends on the backend).
-struct DrawError(String);
+pub(crate) struct DrawError(pub(crate) String);
 
 impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawError {
     fn from(e: DrawingAreaErrorKind<E>) -> Self {
@@ -143,7 +148,131 @@ impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawE
     }
 }
 
-fn draw_figure<DB: DrawingBackend>(
+/// One axis as drawn: its range in plot coordinates (log10 of the value on a log
+/// axis), the labelled and the light tick positions, and the label of each labelled tick.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub struct AxisPlan {
+    /// Lower end, plot coordinates.
+    pub lo: f64,
+    /// Upper end, plot coordinates.
+    pub hi: f64,
+    /// Linear or log.
+    pub kind: AxisKind,
+    /// Labelled ticks (with a grid line), plot coordinates.
+    pub bold: Vec<f64>,
+    /// Light grid lines, plot coordinates.
+    pub light: Vec<f64>,
+    /// The label of each entry of `bold`.
+    pub labels: Vec<String>,
+}
+
+impl AxisPlan {
+    /// A data value in plot coordinates (log10 on a log axis; NaN for a value ≤ 0 there).
+    pub fn to_plot(&self, value: f64) -> f64 {
+        match self.kind {
+            AxisKind::Log if value > 0.0 => value.log10(),
+            AxisKind::Log => f64::NAN,
+            _ => value,
+        }
+    }
+
+    /// The label drawn at plot coordinate `v` (empty where no labelled tick is).
+    pub fn label_at(&self, v: f64) -> String {
+        let tol = 1e-9 * (self.hi - self.lo).abs().max(1e-300);
+        self.bold
+            .iter()
+            .position(|b| (b - v).abs() <= tol)
+            .and_then(|i| self.labels.get(i).cloned())
+            .unwrap_or_default()
+    }
+}
+
+/// The ticks and labels of one axis over `range` (data units): plotters' own choice of
+/// `n_ticks` nice values on a linear axis, [`log_ticks`] on a log axis, one tick per
+/// name on a categorical axis.
+pub fn plan_axis(
+    range: (f64, f64),
+    kind: AxisKind,
+    categories: Option<&[String]>,
+    n_ticks: usize,
+) -> AxisPlan {
+    let (lo, hi) = range;
+    if let Some(names) = categories {
+        let (bold, labels): (Vec<f64>, Vec<String>) = names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (i as f64, n.clone()))
+            .filter(|(v, _)| *v >= lo && *v <= hi)
+            .unzip();
+        return AxisPlan {
+            lo,
+            hi,
+            kind: AxisKind::Linear,
+            bold,
+            light: Vec::new(),
+            labels,
+        };
+    }
+    match kind {
+        AxisKind::Log => {
+            let t = log_ticks(lo, hi);
+            let plain = log_labels_plain(&t.major);
+            AxisPlan {
+                lo: lo.log10(),
+                hi: hi.log10(),
+                kind,
+                labels: t.major.iter().map(|&v| format_log_tick(v, plain)).collect(),
+                bold: t.major.iter().map(|v| v.log10()).collect(),
+                light: t.minor.iter().map(|v| v.log10()).collect(),
+            }
+        }
+        _ => {
+            let coord = RangedCoordf64::from(lo..hi);
+            let bold = coord.key_points(n_ticks);
+            let light = coord.key_points(LightPoints::new(n_ticks, n_ticks * LIGHT_PER_BOLD));
+            let fmt = AxisFormat::new(lo, hi);
+            AxisPlan {
+                lo,
+                hi,
+                kind,
+                labels: bold.iter().map(|&v| fmt.format(v)).collect(),
+                bold,
+                light,
+            }
+        }
+    }
+}
+
+/// Light grid lines per labelled tick on a linear axis.
+const LIGHT_PER_BOLD: usize = 4;
+
+/// The x and y axis plans of every panel, for a figure of the spec's size (what
+/// [`render_to_memory`] draws; exposed for tests and the layout check).
+pub fn plan_axes(spec: &FigureSpec, data: &FigureData) -> Vec<(AxisPlan, AxisPlan)> {
+    let sizes = Sizes::for_width(spec.width_px);
+    let title_px = if spec.title.is_some() {
+        // plotters' `titled` takes the text height plus 5 px (see DrawingArea::titled).
+        (sizes.title / 1.24) as u32 + 5
+    } else {
+        0
+    };
+    let n = data.panels.len().max(1) as u32;
+    let panel_h = spec.height_px.saturating_sub(title_px) / n;
+    data.panels
+        .iter()
+        .map(|p| {
+            let x_ticks = (spec.width_px as usize / 110).clamp(3, 12);
+            let y_ticks = (panel_h as usize / 55).clamp(3, 10);
+            (
+                plan_axis(p.x_range, p.x_axis, None, x_ticks),
+                plan_axis(p.y_range, p.y_axis, p.y_categories.as_deref(), y_ticks),
+            )
+        })
+        .collect()
+}
+
+pub(crate) fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     spec: &FigureSpec,
     data: &FigureData,
@@ -159,21 +288,33 @@ where
     };
     let areas = area.split_evenly((data.panels.len().max(1), 1));
     let last = data.panels.len().saturating_sub(1);
-    // One y label width for all panels, so stacked plot areas line up.
-    let y_area_px = spec
-        .panels
+    let plans = plan_axes(spec, data);
+    // One y label width for all panels, so stacked plot areas line up: the widest tick
+    // label as the font measures it, plus the rotated y description.
+    let tick_font = TextStyle::from((FAMILY, sizes.tick).into_font());
+    let mut widest = 0_u32;
+    for (_, y) in &plans {
+        for l in &y.labels {
+            widest = widest.max(root.estimate_text_size(l, &tick_font)?.0);
+        }
+    }
+    let any_y_label = spec.panels.iter().any(|p| p.y_label.is_some());
+    let y_area_px =
+        (f64::from(widest) + 12.0 + if any_y_label { sizes.desc * 1.6 } else { 0.0 }) as u32;
+    for (i, (((panel_area, panel_spec), panel), (x_plan, y_plan))) in areas
         .iter()
+        .zip(&spec.panels)
         .zip(&data.panels)
-        .map(|(ps, pd)| y_label_area_px(ps, pd, &sizes))
-        .max()
-        .unwrap_or(0);
-    for (i, ((panel_area, panel_spec), panel)) in
-        areas.iter().zip(&spec.panels).zip(&data.panels).enumerate()
+        .zip(&plans)
+        .enumerate()
     {
         let show_x_label = !spec.share_x || i == last;
         let layout = PanelLayout {
-            x_label: panel_spec.x_label.as_deref().filter(|_| show_x_label),
+            x_label: panel_spec.x_label_text().filter(|_| show_x_label),
+            y_label: panel_spec.y_label_text(),
             y_area_px,
+            x_plan,
+            y_plan,
         };
         draw_panel(panel_area, panel_spec, &layout, panel, &sizes)?;
     }
@@ -183,32 +324,16 @@ where
 
 /// Layout decided for the whole figure before a panel is drawn.
 struct PanelLayout<'a> {
-    /// The panel's x label, or `None` where a shared x axis hides it.
-    x_label: Option<&'a str>,
+    /// The panel's x label as drawn, or `None` where a shared x axis hides it.
+    x_label: Option<String>,
+    /// The panel's y label as drawn.
+    y_label: Option<String>,
     /// Width of the y tick and label area, the same for all panels.
     y_area_px: u32,
-}
-
-/// Room for the widest y tick label plus the rotated y description.
-fn y_label_area_px(panel_spec: &PanelSpec, panel: &PanelData, sizes: &Sizes) -> u32 {
-    let (y0, y1) = panel.y_range;
-    let y_fmt = AxisFormat::new(y0, y1);
-    let widest = match panel.y_categories.as_deref() {
-        Some(c) => c.iter().map(|s| s.chars().count()).max().unwrap_or(1),
-        None => [y0, y1, 0.5 * (y0 + y1), y0 + 0.1 * (y1 - y0)]
-            .iter()
-            .map(|v| y_fmt.format(*v).chars().count())
-            .max()
-            .unwrap_or(1),
-    };
-    // 0.6 em per character is about DejaVu Sans' mean advance width.
-    let ticks = widest as f64 * sizes.tick * 0.6 + 12.0;
-    let desc = if panel_spec.y_label.is_some() {
-        sizes.desc * 1.6
-    } else {
-        0.0
-    };
-    (ticks + desc) as u32
+    /// x ticks.
+    x_plan: &'a AxisPlan,
+    /// y ticks.
+    y_plan: &'a AxisPlan,
 }
 
 /// Draws one panel.
@@ -223,77 +348,50 @@ where
     DB::ErrorType: 'static,
 {
     let title = panel_spec.title.as_deref();
-    let y_label = panel_spec.y_label.as_deref();
     let legend = panel_spec.legend;
-    let (x0, x1) = panel.x_range;
-    let (y0, y1) = panel.y_range;
-    let x_fmt = AxisFormat::new(x0, x1);
-    let y_fmt = AxisFormat::new(y0, y1);
-    let cats = panel.y_categories.as_deref();
-    let y_tick_text = |v: &f64| -> String {
-        match cats {
-            Some(c) => {
-                let i = v.round();
-                // Only ticks that sit on a category get its name.
-                if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < c.len() {
-                    c[i as usize].clone()
-                } else {
-                    String::new()
-                }
-            }
-            None => y_fmt.format(*v),
-        }
-    };
-    let x_tick_text = |v: &f64| x_fmt.format(*v);
+    let (xp, yp) = (layout.x_plan, layout.y_plan);
+    let x_tick_text = |v: &f64| xp.label_at(*v);
+    let y_tick_text = |v: &f64| yp.label_at(*v);
 
-    let y_area = layout.y_area_px;
-    let x_label = layout.x_label;
     let x_area = (sizes.tick * 1.6
         + 8.0
-        + if x_label.is_some() {
+        + if layout.x_label.is_some() {
             sizes.desc * 1.6
         } else {
             0.0
         }) as u32;
-
-    let (w, h) = area.dim_in_pixel();
-    let x_ticks = (w as usize / 110).clamp(3, 12);
-    let y_ticks = match cats {
-        Some(c) => c.len() + 1,
-        None => (h as usize / 55).clamp(3, 10),
-    };
 
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(8)
         .margin_right(16)
         .x_label_area_size(x_area)
-        .y_label_area_size(y_area);
+        .y_label_area_size(layout.y_area_px);
     if let Some(t) = title {
         builder.caption(t, (FAMILY, sizes.caption));
     }
-    let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut chart = builder.build_cartesian_2d(PlanCoord::new(xp), PlanCoord::new(yp))?;
 
     let mut mesh = chart.configure_mesh();
-    mesh.x_labels(x_ticks)
-        .y_labels(y_ticks)
+    mesh.x_labels(xp.bold.len().max(1))
+        .y_labels(yp.bold.len().max(1))
         .x_label_formatter(&x_tick_text)
         .y_label_formatter(&y_tick_text)
         .label_style((FAMILY, sizes.tick))
         .axis_desc_style((FAMILY, sizes.desc))
         .bold_line_style(RGBColor(215, 215, 215))
         .light_line_style(RGBColor(242, 242, 242))
-        .max_light_lines(4);
-    if let Some(l) = x_label {
+        .max_light_lines(LIGHT_PER_BOLD);
+    if let Some(l) = &layout.x_label {
         mesh.x_desc(l);
     }
-    if let Some(l) = y_label {
+    if let Some(l) = &layout.y_label {
         mesh.y_desc(l);
     }
     mesh.draw()?;
 
     for series in &panel.series {
-        draw_series(&mut chart, series, sizes)?;
+        draw_series(&mut chart, series, xp, yp, sizes)?;
     }
 
     let position = match legend {
@@ -316,15 +414,52 @@ where
     Ok(())
 }
 
-type Chart<'a, DB> = ChartContext<
-    'a,
-    DB,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
+/// A linear coordinate with the ticks of an [`AxisPlan`] (plotters' `WithKeyPoints` does
+/// not provide the value formatter its mesh needs for `f64`).
+struct PlanCoord {
+    inner: RangedCoordf64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl PlanCoord {
+    fn new(plan: &AxisPlan) -> Self {
+        PlanCoord {
+            inner: RangedCoordf64::from(plan.lo..plan.hi),
+            bold: plan.bold.clone(),
+            light: plan.light.clone(),
+        }
+    }
+}
+
+impl Ranged for PlanCoord {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+}
+
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<PlanCoord, PlanCoord>>;
 
 fn draw_series<'a, DB: DrawingBackend + 'a>(
     chart: &mut Chart<'a, DB>,
     series: &SeriesData,
+    xp: &AxisPlan,
+    yp: &AxisPlan,
     sizes: &Sizes,
 ) -> Result<(), DrawError>
 where
@@ -336,13 +471,14 @@ where
     let marker = sizes.marker_px;
     // plotters does not clip lines to the plotting area: keep only the points inside the
     // x range (an explicit `x_range` narrower than the data would otherwise draw over the
-    // axes).
-    let xr = chart.x_range();
+    // axes). Points go to plot coordinates first (log10 on a log axis).
+    let (x_lo, x_hi) = (xp.lo.min(xp.hi), xp.lo.max(xp.hi));
     let inside: Vec<(f64, f64)> = series
         .points
         .iter()
         .map(|&(x, y)| {
-            if x >= xr.start && x <= xr.end {
+            let (x, y) = (xp.to_plot(x), yp.to_plot(y));
+            if x >= x_lo && x <= x_hi {
                 (x, y)
             } else {
                 (x, f64::NAN)

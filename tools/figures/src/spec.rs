@@ -72,8 +72,11 @@ pub enum PathBase {
 /// | key | type | default | meaning |
 /// |---|---|---|---|
 /// | `title` | string | none | caption above the panel |
-/// | `x_label`, `y_label` | string | none | axis descriptions (put the unit in them) |
-/// | `x_range`, `y_range` | `[min, max]` | from the data | axis ranges, after scaling |
+/// | `x_label`, `y_label` | string | none | the quantity on each axis (`"time"`); the unit goes in `x_unit`/`y_unit` |
+/// | `x_unit`, `y_unit` | string | none | the unit, drawn as `label [unit]` after [`crate::units::format_unit`] (`N^2/Hz` → `N²/Hz`) |
+/// | `x_axis`, `y_axis` | `"linear"` / `"log"` | `"linear"` | axis type; a log axis refuses non-positive data |
+/// | `x_range`, `y_range` | `[min, max]` | from the data | axis ranges, after scaling (positive on a log axis) |
+/// | `y_categories` | list of strings | none | names for the y ticks 0, 1, 2, ... of a numeric class coordinate |
 /// | `legend` | see [`LegendPosition`] | `"upper-right"` | where the legend goes, or `"none"` |
 /// | `[[panel.series]]` | table array | required | at least one |
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -89,6 +92,21 @@ pub struct PanelSpec {
     /// y-axis description.
     #[serde(default)]
     pub y_label: Option<String>,
+    /// Unit of the x axis, drawn as `x_label [unit]`.
+    #[serde(default)]
+    pub x_unit: Option<String>,
+    /// Unit of the y axis, drawn as `y_label [unit]`.
+    #[serde(default)]
+    pub y_unit: Option<String>,
+    /// x axis type.
+    #[serde(default)]
+    pub x_axis: AxisKind,
+    /// y axis type.
+    #[serde(default)]
+    pub y_axis: AxisKind,
+    /// Names of the y ticks 0, 1, 2, ... (a class coordinate drawn with its class names).
+    #[serde(default)]
+    pub y_categories: Option<Vec<String>>,
     /// Fixed x range `[min, max]`; otherwise the data's extent.
     #[serde(default)]
     pub x_range: Option<[f64; 2]>,
@@ -101,6 +119,34 @@ pub struct PanelSpec {
     /// The series drawn in this panel.
     #[serde(default)]
     pub series: Vec<SeriesSpec>,
+}
+
+/// Linear or logarithmic axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[non_exhaustive]
+pub enum AxisKind {
+    /// Linear axis.
+    #[default]
+    Linear,
+    /// Base-10 logarithmic axis: ticks at decades, data must be positive.
+    Log,
+}
+
+impl PanelSpec {
+    /// The x label as drawn: `quantity [unit]`, or the quantity alone without a unit.
+    pub fn x_label_text(&self) -> Option<String> {
+        self.x_label
+            .as_deref()
+            .map(|q| crate::units::axis_label(q, self.x_unit.as_deref()))
+    }
+
+    /// The y label as drawn: `quantity [unit]`, or the quantity alone without a unit.
+    pub fn y_label_text(&self) -> Option<String> {
+        self.y_label
+            .as_deref()
+            .map(|q| crate::units::axis_label(q, self.y_unit.as_deref()))
+    }
 }
 
 /// Where a panel's legend is drawn.
@@ -283,6 +329,11 @@ impl FigureSpec {
                 title: None,
                 x_label: Some(q.x.clone()),
                 y_label: Some(q.y.join(", ")),
+                x_unit: None,
+                y_unit: None,
+                x_axis: AxisKind::Linear,
+                y_axis: AxisKind::Linear,
+                y_categories: None,
                 x_range: None,
                 y_range: None,
                 legend: LegendPosition::UpperRight,
@@ -315,10 +366,65 @@ impl FigureSpec {
             if panel.series.is_empty() {
                 return Err(FigureError::EmptyPanel { panel: pn });
             }
-            for (name, range) in [("x_range", panel.x_range), ("y_range", panel.y_range)] {
+            for (name, range, kind) in [
+                ("x_range", panel.x_range, panel.x_axis),
+                ("y_range", panel.y_range, panel.y_axis),
+            ] {
                 if let Some([min, max]) = range {
                     check_range(&format!("panel {pn}, {name}"), min, max)?;
+                    if kind == AxisKind::Log && min <= 0.0 {
+                        return Err(FigureError::BadRange {
+                            location: format!(
+                                "panel {pn}, {name} (log axis: both ends must be > 0)"
+                            ),
+                            min,
+                            max,
+                        });
+                    }
                 }
+            }
+            for (axis, label, unit) in [
+                ("x", &panel.x_label, &panel.x_unit),
+                ("y", &panel.y_label, &panel.y_unit),
+            ] {
+                if let Some(u) = unit {
+                    let location = format!("panel {pn}, {axis}_unit");
+                    if label.is_none() {
+                        return Err(FigureError::BadLabel {
+                            location,
+                            reason: format!("`{u}` is given without {axis}_label (the quantity)"),
+                        });
+                    }
+                    if u.trim().is_empty() {
+                        return Err(FigureError::BadLabel {
+                            location,
+                            reason: "the unit is empty; use \"-\" for a dimensionless quantity"
+                                .into(),
+                        });
+                    }
+                    if label.as_deref().is_some_and(|l| l.contains('[')) {
+                        return Err(FigureError::BadLabel {
+                            location: format!("panel {pn}, {axis}_label"),
+                            reason: format!(
+                                "the label already has a bracketed unit and {axis}_unit is given; put the unit only in {axis}_unit"
+                            ),
+                        });
+                    }
+                }
+            }
+            if let Some(cats) = &panel.y_categories {
+                let distinct = cats.iter().enumerate().all(|(i, c)| !cats[..i].contains(c));
+                if cats.is_empty() || !distinct {
+                    return Err(FigureError::BadCategories {
+                        location: format!("panel {pn}, y_categories"),
+                        categories: cats.clone(),
+                    });
+                }
+            }
+            let categorical =
+                panel.y_categories.is_some() || panel.series.iter().any(|s| s.categories.is_some());
+            if categorical && panel.y_axis == AxisKind::Log {
+                return Err(FigureError::LogWithCategories { panel: pn });
             }
             for (s, series) in panel.series.iter().enumerate() {
                 let location = format!("panel {pn}, series {}", s + 1);
