@@ -116,6 +116,13 @@ fig9:
 # Every paper figure (1, 2, 4-9) and the creep curves.
 figures: fig-creep fig1 fig2 fig4 fig5-6 fig7 fig8 fig9
 
+# Check every figure spec without writing anything: each is laid out with the renderer's
+# font metrics and fails on text outside the canvas (a clipped title), an axis without a
+# label, or a numeric axis without a unit. Needs the data: run `just figures` and
+# `just sweep-demo` first (a missing CSV is reported as an error naming it).
+figures-check:
+    {{fig}} check docs/figures/specs/*.toml
+
 # A small sweep (4 conditions + random patch layouts x 3 irregularity scales x 3 speeds
 # x 2 seeds, 60 s each) and plots of the fused accuracy and the estimator's R² over speed.
 sweep-demo:

@@ -22,7 +22,13 @@
 //!   font library is needed; the SVG names the generic `sans-serif` family.
 //! - Outputs are written atomically (temporary file, then rename).
 //!
-//! **Not covered.** Log axes, secondary y axes, error bars, decimation of very long
+//! - Axes are linear or base-10 log ([`AxisKind`]); a log axis refuses non-positive data
+//!   with the file, line, panel and series. Labels are `quantity [unit]`, the unit
+//!   typeset by [`format_unit`] (`N^2/Hz` → `N²/Hz`).
+//! - [`check_figure`] lays the figure out with the same routine and font metrics and
+//!   reports text outside the canvas and axes without label or unit (`figures check`).
+//!
+//! **Not covered.** Secondary y axes, error bars, dashed lines, decimation of very long
 //! series (an SVG of 10⁶ points is large but correct).
 //!
 //! ## Example
@@ -46,8 +52,9 @@
 //!
 //! ## Layout
 //! [`spec`] (the TOML schema and its validation) → [`data`] (CSV reading, filtering,
-//! grouping, ranges) → [`render`] (drawing into memory, atomic writes). `main.rs` is the
-//! thin `figures` binary.
+//! grouping, ranges) → [`render`] (axis plans, drawing into memory, atomic writes);
+//! [`ticks`] and [`units`] format tick and axis labels; [`check`] is the layout check.
+//! `main.rs` is the thin `figures` binary.
 //!
 //! ## References
 //! - plotters 0.3.7 documentation, <https://docs.rs/plotters/0.3.7>.

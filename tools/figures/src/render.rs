@@ -399,6 +399,8 @@ where
         LegendPosition::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
         LegendPosition::LowerRight => Some(SeriesLabelPosition::LowerRight),
         LegendPosition::LowerLeft => Some(SeriesLabelPosition::LowerLeft),
+        LegendPosition::UpperCenter => Some(SeriesLabelPosition::UpperMiddle),
+        LegendPosition::LowerCenter => Some(SeriesLabelPosition::LowerMiddle),
         _ => None,
     };
     if let Some(position) = position {

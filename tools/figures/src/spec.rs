@@ -163,6 +163,10 @@ pub enum LegendPosition {
     LowerRight,
     /// Bottom left corner inside the axes.
     LowerLeft,
+    /// Top edge, centred.
+    UpperCenter,
+    /// Bottom edge, centred (between columns of points, as in the sweep demo).
+    LowerCenter,
     /// No legend.
     None,
 }

@@ -315,3 +315,26 @@ fn cli_check_exits_1_on_findings_and_0_on_a_good_spec() {
     // Nothing is written by a check.
     assert!(!dir.path().join("o.svg").exists() && !dir.path().join("o.png").exists());
 }
+
+#[test]
+fn a_log_x_axis_puts_its_ticks_at_decades_and_refuses_zero() {
+    let csv = "t_s,f_n\n1,1\n10,2\n100,3\n1000,4\n";
+    let spec = GOOD.replace("x_unit = \"s\"", "x_unit = \"s\"\nx_axis = \"log\"");
+    let (dir, spec_log) = setup(csv, &spec);
+    let data = load_figure_data(&spec_log, dir.path()).unwrap();
+    // Lines: no x padding, so the range is exactly 1 .. 1000.
+    assert_eq!(data.panels[0].x_range, (1.0, 1000.0));
+    let x = &plan_axes(&spec_log, &data)[0].0;
+    assert_eq!((x.lo, x.hi), (0.0, 3.0));
+    assert_eq!(x.bold, vec![0.0, 1.0, 2.0, 3.0]);
+    assert_eq!(x.light.len(), 3 * 8);
+    assert!(check_figure(&spec_log, &data).unwrap().is_empty());
+    let (dir, spec_log) = setup("t_s,f_n\n0,1\n10,2\n", &spec);
+    let e = load_figure_data(&spec_log, dir.path())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("line 2") && e.contains("x = 0 is not positive"),
+        "{e}"
+    );
+}
