@@ -329,6 +329,9 @@ fn load_panel(
     })
 }
 
+/// One group of a series while reading: its key, points and the CSV line of each point.
+type Group = (String, Vec<(f64, f64)>, Vec<u64>);
+
 /// The traces one series spec makes: one, or one per group.
 pub fn series_from_table(
     table: &CsvTable,
@@ -348,7 +351,7 @@ pub fn series_from_table(
         .map(|g| table.column(g))
         .transpose()?;
     // (group value, points, lines) in order of first appearance.
-    let mut groups: Vec<(String, Vec<(f64, f64)>, Vec<u64>)> = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
     for row in 0..table.rows.len() {
         if let (Some(f), Some(col)) = (&spec.filter, fi)
             && !f.equals.matches(table.rows[row].get(col).unwrap_or(""))
@@ -415,7 +418,8 @@ pub fn series_from_table(
     Ok(out)
 }
 
-/// The automatic range of an axis: [`padded_extent`] on a linear axis; on a log axis the
+/// The automatic range of an axis: the extent padded by `pad` of its span on a linear axis (a
+/// single value gets ±0.5, or ±5 % of its size); on a log axis the
 /// same in log10 space (padding as a fraction of the decades spanned; a single value gets
 /// half a decade each side). Non-positive values are ignored (they were refused earlier).
 pub fn axis_extent(values: impl Iterator<Item = f64>, pad: f64, kind: AxisKind) -> (f64, f64) {
