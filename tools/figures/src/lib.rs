@@ -22,7 +22,13 @@
 //!   font library is needed; the SVG names the generic `sans-serif` family.
 //! - Outputs are written atomically (temporary file, then rename).
 //!
-//! **Not covered.** Log axes, secondary y axes, error bars, decimation of very long
+//! - Axes are linear or base-10 log ([`AxisKind`]); a log axis refuses non-positive data
+//!   with the file, line, panel and series. Labels are `quantity [unit]`, the unit
+//!   typeset by [`format_unit`] (`N^2/Hz` → `N²/Hz`).
+//! - [`check_figure`] lays the figure out with the same routine and font metrics and
+//!   reports text outside the canvas and axes without label or unit (`figures check`).
+//!
+//! **Not covered.** Secondary y axes, error bars, dashed lines, decimation of very long
 //! series (an SVG of 10⁶ points is large but correct).
 //!
 //! ## Example
@@ -46,8 +52,9 @@
 //!
 //! ## Layout
 //! [`spec`] (the TOML schema and its validation) → [`data`] (CSV reading, filtering,
-//! grouping, ranges) → [`render`] (drawing into memory, atomic writes). `main.rs` is the
-//! thin `figures` binary.
+//! grouping, ranges) → [`render`] (axis plans, drawing into memory, atomic writes);
+//! [`ticks`] and [`units`] format tick and axis labels; [`check`] is the layout check.
+//! `main.rs` is the thin `figures` binary.
 //!
 //! ## References
 //! - plotters 0.3.7 documentation, <https://docs.rs/plotters/0.3.7>.
@@ -55,17 +62,24 @@
 //!   `assets/LICENSE-DejaVu.txt`).
 //! - The seed paper, `reference/seed-paper.txt`, for the figures this tool reproduces.
 
+pub mod check;
 pub mod data;
 pub mod error;
 pub mod render;
 pub mod spec;
 pub mod ticks;
+pub mod units;
 
+pub use check::{Finding, TextBox, check_figure, check_labels, check_spec_file, layout_text};
 pub use data::{CsvTable, FigureData, PALETTE, PanelData, SeriesData, load_figure_data};
 pub use error::{FigureError, Result};
-pub use render::{OutputPaths, RenderedFigure, render_figure, render_spec_file, render_to_memory};
-pub use spec::{
-    FigureSpec, FilterValue, LegendPosition, PanelSpec, PathBase, QuickSpec, RowFilter, SeriesSpec,
-    SeriesStyle,
+pub use render::{
+    AxisPlan, OutputPaths, RenderedFigure, plan_axes, plan_axis, render_figure, render_spec_file,
+    render_to_memory,
 };
-pub use ticks::AxisFormat;
+pub use spec::{
+    AxisKind, FigureSpec, FilterValue, LegendPosition, PanelSpec, PathBase, QuickSpec, RowFilter,
+    SeriesSpec, SeriesStyle,
+};
+pub use ticks::{AxisFormat, LogTicks, format_log_tick, log_ticks};
+pub use units::{axis_label, format_unit};
