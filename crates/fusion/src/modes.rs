@@ -20,7 +20,7 @@
 //! Every filter runs with its **steady-state** gain: `x⁻ = Φ_j x₀`, `ν = z − H x⁻`,
 //! `x = x⁻ + L_j ν`, energy `e_j = νᵀS_j⁻¹ν`, `ln Λ_j = −½(e_j + ln det S_j + m ln 2π)`.
 //! For the bank this is exactly the Kalman filter once its covariance has converged (a
-//! time-invariant model's covariance converges to the DARE solution; `tests/modes.rs`
+//! time-invariant model's covariance converges to the DARE solution; `tests/integration/modes.rs`
 //! checks equality with the full-covariance [`crate::ModelBank`] started there). For the
 //! IMM it is the fixed-gain approximation: the mixing step mixes the means
 //! `x₀_j = Σ_i μ_{i|j} x_i` with the Blom & Bar-Shalom mixing probabilities, but each

@@ -442,7 +442,7 @@ fn send_sync() {
 
 #[allow(dead_code)]
 mod dare_reference {
-    include!("../../../tools/reference/estimator/reference_values.rs");
+    include!("../../../../tools/reference/estimator/reference_values.rs");
 }
 
 fn from_rows<const R: usize, const C: usize>(m: &[[f64; C]; R]) -> DMatrix<f64> {

@@ -1,7 +1,7 @@
 //! Matrix exponential and discretisation: closed forms and naive controls.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{mat, random_matrix, rel_err};
 use estimator::expm::pade_coefficients;

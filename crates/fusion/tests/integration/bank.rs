@@ -4,7 +4,7 @@
 
 use fusion::{BankParams, FusionError, ModelBank};
 
-mod common;
+use crate::common;
 use common::{oscillator, scalar, simulate};
 
 #[test]

@@ -17,7 +17,7 @@ use nalgebra::{DMatrix, DVector};
 use vehicle_dynamics::scenario::ScenarioFile;
 use vehicle_dynamics::{Scenario, Simulation, Vehicle, VehicleParams};
 
-mod common;
+use crate::common;
 use common::Normal;
 
 /// Models at 30 m/s only (fast to build), presets, default settings but **without the

@@ -7,7 +7,7 @@ use fusion::{FusionError, Imm, LinearModel};
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
-mod common;
+use crate::common;
 use common::{Normal, scalar, simulate};
 
 #[test]

@@ -17,7 +17,7 @@ use vehicle_dynamics::Vehicle;
 
 mod reference {
     #![allow(clippy::unreadable_literal, clippy::excessive_precision, dead_code)]
-    include!("../../../tools/reference/prior/reference_values.rs");
+    include!("../../../../tools/reference/prior/reference_values.rs");
 }
 
 fn m<const R: usize, const C: usize>(a: &[[f64; C]; R]) -> DMatrix<f64> {
@@ -512,7 +512,7 @@ fn regression_permutation_drift_is_refused_not_hung() {
     // a cyclic-permutation drift made nalgebra's unbounded Francis QR
     // (`complex_eigenvalues`) loop forever inside `CoupledPrior::check`, so loading the
     // TOML never returned. Its eigenvalues are the 8th roots of unity (unstable): refused.
-    let text = include_str!("../../../fuzz/corpus/toml_loaders/coupled_permutation");
+    let text = include_str!("../../../../fuzz/corpus/toml_loaders/coupled_permutation");
     let e = within_a_minute(move || EstimatorTuning::from_toml_str(text))
         .unwrap_err()
         .to_string();
@@ -530,7 +530,7 @@ fn regression_barely_stable_drift_is_refused() {
     // (stable, entries in range); its stationary rms is infinite, the design model's
     // state scale non-finite, and `EstimatorGains::new` hung in the observability QR.
     // Now the check needs a stationary rms within the per-channel ranges.
-    let text = include_str!("../../../fuzz/corpus/toml_loaders/coupled_slow");
+    let text = include_str!("../../../../fuzz/corpus/toml_loaders/coupled_slow");
     let e = within_a_minute(move || EstimatorTuning::from_toml_str(text))
         .unwrap_err()
         .to_string();

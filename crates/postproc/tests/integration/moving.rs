@@ -1,6 +1,6 @@
 //! Moving-window statistics against naive recomputation.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
 use postproc::moving::{
     MovingMean, MovingStats, MovingStatsParams, VarianceNormalisation, moving_mean_variance,

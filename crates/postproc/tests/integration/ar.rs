@@ -2,7 +2,7 @@
 //! normal equations against a naive per-window solve, eigenvalue conventions, singular
 //! windows.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
 use num_complex::Complex64;
 use postproc::PostprocError;

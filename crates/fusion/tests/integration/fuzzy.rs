@@ -9,7 +9,7 @@ use fusion::{
 };
 
 mod reference {
-    include!("../../../tools/reference/fusion/skfuzzy_reference.rs");
+    include!("../../../../tools/reference/fusion/skfuzzy_reference.rs");
 }
 
 fn unit(points: usize) -> Universe {

@@ -3,11 +3,11 @@
 //! and in `tools/reference/riccati/VERSIONS.txt`).
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 #[allow(dead_code)]
-mod reference {
-    include!("../../../tools/reference/riccati/reference_values.rs");
+mod scipy_values {
+    include!("../../../../tools/reference/riccati/reference_values.rs");
 }
 
 use common::{dmd, mat, rel_err};
@@ -15,7 +15,7 @@ use estimator::{
     CareOptions, CareProblem, FilterCareProblem, StateScaling, discrete_process_noise,
     discretise_zoh, expm, solve_care, solve_filter_care,
 };
-use reference as r;
+use scipy_values as r;
 
 #[test]
 fn care_3_state_matches_scipy() {

@@ -1,6 +1,6 @@
 //! Comparison metrics: closed-form cases and moving R² against naive recomputation.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
 use postproc::PostprocError;
 use postproc::metrics::{

@@ -1,7 +1,7 @@
 //! CWT: FFT path against direct convolution, sinusoid peaks against the scale ↔ frequency
 //! mapping, the default scale set, and the wavelet-variance indicator.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
 use num_complex::Complex64;
 use postproc::cwt::{

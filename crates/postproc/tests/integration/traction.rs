@@ -1,6 +1,6 @@
 //! Traction-coefficient identification on synthetic data from the linear creep law.
 #![allow(clippy::needless_range_loop)] // index loops read closer to the formulas
-mod common;
+use crate::common;
 
 use postproc::PostprocError;
 use postproc::traction::{

@@ -153,7 +153,7 @@ fn all_finite(rows: &[[f64; N_SENSORS]], g: &Arc<EstimatorGains>) {
 /// smoother's correction overflow to ±inf (the filter itself was guarded already).
 #[test]
 fn regression_smoother_overflow_on_huge_rows() {
-    let data = include_bytes!("../../../fuzz/corpus/estimator_stream/regression-crash-bb57a46d");
+    let data = include_bytes!("../../../../fuzz/corpus/estimator_stream/regression-crash-bb57a46d");
     let rows = decode(data);
     assert!(!rows.is_empty());
     all_finite(&rows, &gains());

@@ -1,7 +1,7 @@
 //! CARE solver: closed forms, failure modes, a naive Riccati-ODE control, scaling.
 #![allow(clippy::unwrap_used)]
 
-mod common;
+use crate::common;
 
 use common::{dmd, mat, random_problem, rel_err};
 use estimator::riccati::relative_residual;

@@ -391,10 +391,18 @@ fn accelerating_run_works_and_distance_integrates_speed() {
 
 #[test]
 fn bad_scenarios_are_refused() {
+    // The whole error chain: each layer names its own part (the field, then the cause).
     let bad = |f: ScenarioFile| {
-        Scenario::from_file(&f, VehicleParams::mk3(), AdhesionSet::presets(), None)
-            .unwrap_err()
-            .to_string()
+        let e = Scenario::from_file(&f, VehicleParams::mk3(), AdhesionSet::presets(), None)
+            .unwrap_err();
+        let mut msg = e.to_string();
+        let mut src = std::error::Error::source(&e);
+        while let Some(s) = src {
+            msg.push_str(": ");
+            msg.push_str(&s.to_string());
+            src = s.source();
+        }
+        msg
     };
     let mut f = ScenarioFile::default();
     f.speed.constant_mps = Some(0.0);
@@ -414,7 +422,10 @@ fn bad_scenarios_are_refused() {
     let mut f = ScenarioFile::default();
     f.adhesion.default = "icy".into();
     let e = bad(f);
-    assert!(e.contains("icy") && e.contains("very-low"), "{e}");
+    assert!(
+        e.contains("adhesion.default") && e.contains("icy") && e.contains("very-low"),
+        "{e}"
+    );
     let f = ScenarioFile {
         duration_s: -1.0,
         ..ScenarioFile::default()
