@@ -9,7 +9,7 @@
 //! - [`Output`]: a file written atomically (temporary sibling, renamed when complete), or
 //!   standard output.
 //! - Loaders of the TOML artefacts (vehicle, estimator tuning, speed schedule,
-//!   calibration) and of the files a scenario names ([`resolve_scenario`]).
+//!   calibration, route) and of the files a scenario names ([`resolve_scenario`]).
 
 mod output;
 mod reader;
@@ -110,6 +110,16 @@ pub fn load_calibration(path: Option<&Path>) -> Result<Calibration> {
             .with_context(|| format!("in calibration file {}", p.display())),
         None => Calibration::bundled_mk3().context("bundled calibration"),
     }
+}
+
+/// A route TOML (`docs/file-formats.md`: `name` and `[[point]]`s of `distance_m`,
+/// `lat_deg`, `lon_deg`).
+///
+/// # Errors
+/// The file cannot be read or is invalid (named).
+pub fn load_route(path: &Path) -> Result<crate::map::Route> {
+    crate::map::Route::from_toml_str(&read_text(path, "route file")?)
+        .with_context(|| format!("in route file {}", path.display()))
 }
 
 /// A scenario with everything it refers to loaded.

@@ -7,6 +7,8 @@
 //!
 //! | module | what |
 //! |---|---|
+//! | [`align`] | odometry alignment of passes by cross-correlating a track-fixed signal (offset and scale) |
+//! | [`map`] | the route map: passes' classifications fused per distance bin, aging, low-adhesion stretches |
 //! | [`analysis`] | the signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns |
 //! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
 //! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
@@ -33,6 +35,7 @@
 #![doc = include_str!("../examples/pipeline.rs")]
 //! ```
 
+pub mod align;
 pub mod analysis;
 pub mod chain;
 pub mod compare;
@@ -41,6 +44,7 @@ pub mod design;
 pub mod error;
 pub mod input;
 pub mod io;
+pub mod map;
 pub mod prior;
 pub mod report;
 pub mod scenarios;

@@ -255,3 +255,151 @@ mod tests {
         assert!(crate::io::resolve_scenario(f).is_ok());
     }
 }
+
+/// An odometer's error and a clock offset applied to a simulated pass as it is written
+/// (`stream::simulate_csv_odometry`): `distance_m = offset_m + scale · d_true`,
+/// `speed_mps = scale · v_true`, `time_s = time_offset_s + t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Odometry {
+    /// Odometer offset \[m\].
+    pub offset_m: f64,
+    /// Odometer scale \[-\].
+    pub scale: f64,
+    /// Clock offset \[s\] (the pass's start on the clock common to all passes).
+    pub time_offset_s: f64,
+}
+
+impl Odometry {
+    /// No error, clock from 0 (what `simulate` writes).
+    pub const EXACT: Self = Self {
+        offset_m: 0.0,
+        scale: 1.0,
+        time_offset_s: 0.0,
+    };
+}
+
+/// The demo of many passes over one route (`simulate --route-pass K`, `docs/map.md`):
+/// the same straight track and irregularity ([`route_track_csv`]), low-adhesion patches fixed on
+/// the route, each pass with its own speed profile, sensor noise seed, odometry error
+/// (scale within ±`scale_error`, offset within ±`offset_error_m`) and start time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RouteDemo {
+    /// Number of passes; the patch `NEW_PATCH` is there only in the last 4.
+    pub passes: u32,
+    /// Route length covered by every pass \[m\].
+    pub length_m: f64,
+    /// Seed of the track (irregularity) and of every pass's draws.
+    pub seed: u64,
+    /// Time between passes \[s\].
+    pub interval_s: f64,
+    /// Largest odometer scale error \[-\].
+    pub scale_error: f64,
+    /// Largest odometer offset \[m\].
+    pub offset_error_m: f64,
+}
+
+impl Default for RouteDemo {
+    fn default() -> Self {
+        Self {
+            passes: 12,
+            length_m: 1500.0,
+            seed: 1,
+            interval_s: 1800.0,
+            scale_error: 0.01,
+            offset_error_m: 30.0,
+        }
+    }
+}
+
+/// The demo's patches present on every pass (true distance, condition).
+pub const ROUTE_PATCHES: [(f64, f64, &str); 2] =
+    [(300.0, 400.0, "low"), (700.0, 760.0, "very-low")];
+/// The demo's patch present only on the last 4 passes.
+pub const NEW_PATCH: (f64, f64, &str) = (1050.0, 1130.0, "low");
+
+/// The demo route's alignment irregularity (ERRI B176 low, seed `demo.seed`) as a
+/// measured-profile CSV (`distance_m, alignment_m`) from −400 m to 600 m past the route's
+/// end: the one track every pass runs on. (A synthetic irregularity is drawn over each
+/// run's own extent, which depends on its speed and duration, so it would not be the
+/// same track on passes at different speeds.)
+pub fn route_track_csv(demo: &RouteDemo) -> String {
+    use std::fmt::Write as _;
+    let p = vehicle_dynamics::TrackProfile::synthesize(
+        IrregularityLevel::Low,
+        demo.seed,
+        -400.0,
+        demo.length_m + 600.0,
+    );
+    let mut s = String::from("distance_m,alignment_m\n");
+    for (i, v) in p.values_m().iter().enumerate() {
+        let _ = writeln!(s, "{},{}", p.start_m() + i as f64 * p.dx_m() + 0.0, v + 0.0);
+    }
+    s
+}
+
+/// One pass of the route demo.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoutePass {
+    /// The scenario to simulate (true distances).
+    pub file: ScenarioFile,
+    /// The odometry error and start time applied when writing.
+    pub odometry: Odometry,
+}
+
+/// Pass `k` (0-based) of `demo`.
+///
+/// # Errors
+/// `k` not below `demo.passes`; a demo with fewer than 1 pass or a length outside
+/// 200–20 000 m.
+pub fn route_pass(k: u32, demo: &RouteDemo) -> Result<RoutePass> {
+    if demo.passes == 0 || k >= demo.passes {
+        crate::bail!(
+            "route pass {k}: the demo has passes 0 to {}",
+            demo.passes.saturating_sub(1)
+        );
+    }
+    if !(200.0..=20_000.0).contains(&demo.length_m) {
+        crate::bail!("route length {} m outside [200, 20000] m", demo.length_m);
+    }
+    let mut rng =
+        ChaCha8Rng::seed_from_u64(demo.seed ^ 0x5851_f42d_4c95_7f2d ^ (u64::from(k) << 32));
+    let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    // Speeds within the calibration's range (20-50 m/s), linear from v0 to v1.
+    let (v0, v1) = (24.0 + 10.0 * unit(), 24.0 + 10.0 * unit());
+    let scale = 1.0 + demo.scale_error * (2.0 * unit() - 1.0);
+    let offset_m = demo.offset_error_m * (2.0 * unit() - 1.0);
+    // Long enough to cover the route (mean speed (v0 + v1) / 2), plus 2 s.
+    let duration_s = demo.length_m / (0.5 * (v0 + v1)) + 2.0;
+    let mut patches: Vec<Patch> = ROUTE_PATCHES
+        .iter()
+        .map(|&(a, b, c)| Patch {
+            start_m: a,
+            end_m: b,
+            condition: c.to_string(),
+        })
+        .collect();
+    if k + 4 >= demo.passes {
+        let (a, b, c) = NEW_PATCH;
+        patches.push(Patch {
+            start_m: a,
+            end_m: b,
+            condition: c.to_string(),
+        });
+    }
+    let mut file = ScenarioFile {
+        duration_s,
+        seed: demo.seed.wrapping_add(1000 + u64::from(k)),
+        ..ScenarioFile::default()
+    };
+    file.speed.constant_mps = None;
+    file.speed.profile = Some(vec![[0.0, v0], [duration_s, v1]]);
+    file.adhesion.patches = patches;
+    Ok(RoutePass {
+        file,
+        odometry: Odometry {
+            offset_m,
+            scale,
+            time_offset_s: demo.interval_s * f64::from(k),
+        },
+    })
+}

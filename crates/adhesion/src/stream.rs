@@ -668,12 +668,43 @@ pub fn simulate_csv(
     out: &mut dyn Write,
     out_name: &str,
 ) -> Result<vehicle_dynamics::SimulationSummary> {
+    simulate_csv_odometry(
+        sim,
+        names,
+        out,
+        out_name,
+        &crate::scenarios::Odometry::EXACT,
+    )
+}
+
+/// As [`simulate_csv`], with `time_s`, `distance_m` and `speed_mps` written as a train's
+/// clock and odometer would give them ([`crate::scenarios::Odometry`]; the route demo of
+/// `simulate --route-pass`). Everything else, the truth included, is unchanged.
+///
+/// # Errors
+/// As [`simulate_csv`].
+pub fn simulate_csv_odometry(
+    sim: &vehicle_dynamics::Simulation<'_>,
+    names: &[String],
+    out: &mut dyn Write,
+    out_name: &str,
+    odo: &crate::scenarios::Odometry,
+) -> Result<vehicle_dynamics::SimulationSummary> {
     let mut line = String::with_capacity(2048);
     out.write_all(crate::schema::simulate_header().join(",").as_bytes())?;
     out.write_all(b"\n")?;
     let mut io_err: Option<std::io::Error> = None;
+    let exact = *odo == crate::scenarios::Odometry::EXACT;
     let summary = sim.run(|s| {
-        crate::schema::format_simulate_row(s, names, &mut line);
+        if exact {
+            crate::schema::format_simulate_row(s, names, &mut line);
+        } else {
+            let mut m = *s;
+            m.time_s += odo.time_offset_s;
+            m.distance_m = odo.offset_m + odo.scale * s.distance_m;
+            m.speed_mps *= odo.scale;
+            crate::schema::format_simulate_row(&m, names, &mut line);
+        }
         match out.write_all(line.as_bytes()) {
             Ok(()) => std::ops::ControlFlow::Continue(()),
             Err(e) => {
