@@ -124,6 +124,27 @@ sweep-demo:
         --seeds 1..2 --duration 60 --output {{out}}/sweep-demo.csv
     {{fig}} render docs/figures/specs/sweep-demo.toml
 
+# The route-map demo (docs/map.md): PASSES simulated passes over one route (same track,
+# fixed patches, one more on the last 4; own speed, noise, odometer error and start time
+# each), classified, aligned and fused into a map in out/figures/route, then checked
+# against the truth (tools/route-demo-check.py: alignment, patch edges, new patch, GeoJSON).
+route-demo passes="12":
+    mkdir -p {{out}}/route
+    for k in $(seq 0 $(({{passes}} - 1))); do \
+        {{cli}} simulate --route-pass $k --route-passes {{passes}} -q -o {{out}}/route/pass$k.csv; \
+        {{cli}} classify -q -i {{out}}/route/pass$k.csv -o {{out}}/route/pass$k.adhesion.csv; \
+    done
+    {{cli}} map \
+        --input $(seq -f "{{out}}/route/pass%g.adhesion.csv" 0 $(({{passes}} - 1)) | paste -sd,) \
+        --sensors $(seq -f "{{out}}/route/pass%g.csv" 0 $(({{passes}} - 1)) | paste -sd,) \
+        --since $(( ({{passes}} - 4) * 1800 - 1 )) --route fixtures/routes/demo.toml \
+        --per-pass-output {{out}}/route/per-pass.csv --output {{out}}/route/map.csv
+    python3 tools/route-demo-check.py {{out}}/route {{passes}}
+
+# The route-map figure: P(low adhesion) along the route per pass, fused, and the truth.
+fig-route-map: route-demo
+    {{fig}} render docs/figures/specs/fig-route-map.toml
+
 # The estimator's coupled force priors (fixtures/estimator/speed_schedule.toml and the
 # prior in default.toml), fitted on simulated training runs (seeds 2-3); then recalibrate
 # the classifier (`just calibrate`), which is trained on the estimates.

@@ -64,9 +64,11 @@ pub enum Command {
     ///
     /// Writes FILE and a sidecar FILE.scenario.toml with the resolved scenario, seed,
     /// vehicle and tool version, from which the run can be repeated exactly
-    /// (`--scenario FILE.scenario.toml`).
+    /// (`--scenario FILE.scenario.toml`). With --route-pass K, pass K of the route-map
+    /// demo (docs/map.md), with its odometry error and clock in time_s, distance_m and
+    /// speed_mps and a sidecar FILE.route-pass.toml with their true values.
     #[command(allow_negative_numbers = true)]
-    Simulate(crate::scenario_args::SimulateArgs),
+    Simulate(crate::simulate::SimulateCommand),
 
     /// Estimate the wheel/rail lateral forces and yaw torques from a sensor CSV
     /// (Kalman–Bucy filter with static gains), row by row.
@@ -131,6 +133,16 @@ pub enum Command {
     /// (docs/compare.md).
     #[command(allow_negative_numbers = true)]
     Compare(crate::compare::CompareArgs),
+
+    /// Fuse many passes' adhesion CSVs (from `classify`) into a route map: per-bin
+    /// posterior probabilities of each condition, passes, latest evidence, aging with a
+    /// half-life, low-adhesion stretches (new ones flagged with --since); passes aligned by
+    /// cross-correlating a track-fixed signal of their sensor CSVs (--sensors); GeoJSON
+    /// with --route (docs/map.md).
+    ///
+    /// Output: MAP.csv (start_m, end_m, p_<class>…, p_low, condition, passes,
+    /// last_seen_s), MAP.stretches.csv, MAP.alignment.csv, MAP.geojson (with --route).
+    Map(crate::map::MapArgs),
 }
 
 /// A finite float within `[lo, hi]`, for clap's value parser.

@@ -6,6 +6,7 @@
 //! `fusion::traversal` and `docs/compare.md`.
 
 use crate::args::{float_above, float_in};
+use adhesion::align::{AlignParams, AlignSignal, align_signals};
 use adhesion::compare::{RunData, compare, default_columns};
 use adhesion::io::{ColumnReader, Output, OutputTarget};
 use anyhow::{Result, bail};
@@ -42,9 +43,18 @@ pub struct CompareArgs {
     #[arg(long, value_parser = float_above(0.0, 1e6, "m"))]
     pub step_m: Option<f64>,
     /// Added to the input run's distance_m [m] (its odometer origin relative to the
-    /// reference's), -1e7–1e7.
-    #[arg(long, default_value = "0", value_parser = float_in(-1e7, 1e7, "m"))]
-    pub offset_m: f64,
+    /// reference's), -1e7–1e7: a manual alignment, overriding the automatic one.
+    #[arg(long, value_parser = float_in(-1e7, 1e7, "m"))]
+    pub offset_m: Option<f64>,
+    /// Track-fixed signal the runs are aligned on (offset and scale of the input's
+    /// odometer, by cross-correlation; docs/map.md), when both files have it (keep it in an
+    /// estimates CSV with `estimate --keep bogie1_acc_lat_mps2`). Without it in both, or
+    /// with standard input, the runs are compared as their distance_m says.
+    #[arg(long, default_value = "bogie1_acc_lat_mps2")]
+    pub align_column: String,
+    /// Largest odometer offset searched by the alignment [m], 0–10000.
+    #[arg(long, default_value = "60", value_parser = float_in(0.0, 1e4, "m"))]
+    pub max_offset_m: f64,
     /// Window placement.
     #[arg(long, value_enum, default_value = "centred")]
     pub alignment: AlignmentChoice,
@@ -86,11 +96,50 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         args.column.clone()
     };
     let reference = RunData::read(ColumnReader::open(&args.reference, &[])?, &columns)?;
-    let other = RunData::read(ColumnReader::open(&args.input, &[])?, &columns)?;
+    let mut other = RunData::read(ColumnReader::open(&args.input, &[])?, &columns)?;
+    let (offset_m, alignment_note) = match args.offset_m {
+        Some(o) => (o, format!("manual offset {o} m (--offset-m)")),
+        None => {
+            let has = |p: &str| -> Result<bool> {
+                Ok(p != "-"
+                    && ColumnReader::open(p, &[])?
+                        .position(&args.align_column)
+                        .is_some())
+            };
+            if has(&args.reference)? && has(&args.input)? {
+                let sig =
+                    |p: &str| AlignSignal::read(ColumnReader::open(p, &[])?, &args.align_column);
+                let params = AlignParams {
+                    max_offset_m: args.max_offset_m,
+                    ..AlignParams::default()
+                };
+                let a = align_signals(&sig(&args.reference)?, &sig(&args.input)?, &params)?;
+                // The scale is applied to the input's distances, the offset by compare.
+                for d in &mut other.distance_m {
+                    *d *= a.scale;
+                }
+                (
+                    a.offset_m,
+                    format!(
+                        "aligned on {}: offset {:+.2} m, scale {:.5}, correlation {:.3}",
+                        args.align_column, a.offset_m, a.scale, a.correlation
+                    ),
+                )
+            } else {
+                (
+                    0.0,
+                    format!(
+                        "not aligned: {} is not in both files (or one is standard input); distance_m taken as it is (give --offset-m, or keep the column)",
+                        args.align_column
+                    ),
+                )
+            }
+        }
+    };
     let params = CompareParams {
         window_m: args.window_m,
         step_m: args.step_m,
-        offset_m: args.offset_m,
+        offset_m,
         alignment: match args.alignment {
             AlignmentChoice::Centred => WindowAlignment::Centred,
             AlignmentChoice::Trailing => WindowAlignment::Trailing,
@@ -105,7 +154,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         cmp.write_csv(&mut out)?;
         out.commit()?;
     }
-    let text = cmp.report()?;
+    let text = format!("{alignment_note}\n{}", cmp.report()?);
     if target == Some(OutputTarget::Stdout) {
         eprint!("{text}");
     } else {

@@ -23,6 +23,7 @@ mod creep_curve;
 mod estimate;
 mod evaluate;
 mod fit_prior;
+mod map;
 mod run;
 mod scenario_args;
 mod simulate;
@@ -55,6 +56,7 @@ fn main() -> ExitCode {
         args::Command::Analyze(a) => analyze::run(&a),
         args::Command::Evaluate(a) => evaluate::run(&a),
         args::Command::Compare(a) => compare::run(&a),
+        args::Command::Map(a) => map::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
