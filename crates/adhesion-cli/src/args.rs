@@ -140,7 +140,7 @@ pub enum Command {
     /// cross-correlating a track-fixed signal of their sensor CSVs (--sensors); GeoJSON
     /// with --route (docs/map.md).
     ///
-    /// Output: MAP.csv (start_m, end_m, p_<class>…, p_low, condition, passes,
+    /// Output: MAP.csv (start_m, end_m, p_<class>…, p_low_adhesion, condition, passes,
     /// last_seen_s), MAP.stretches.csv, MAP.alignment.csv, MAP.geojson (with --route).
     Map(crate::map::MapArgs),
 }

@@ -51,6 +51,10 @@ pub struct MapArgs {
     /// Largest odometry scale error searched [-], 0–0.1.
     #[arg(long, default_value = "0.02", value_parser = float_in(0.0, 0.1, "-"))]
     pub max_scale_error: f64,
+    /// Smallest alignment correlation accepted [-], 0–0.99: below it a pass is refused as
+    /// not over the reference's track.
+    #[arg(long, default_value = "0.5", value_parser = float_in(0.0, 0.99, "-"))]
+    pub min_correlation: f64,
     /// Bin length [m], 1–1000.
     #[arg(long, default_value = "10", value_parser = float_in(1.0, 1000.0, "m"))]
     pub bin_m: f64,
@@ -67,18 +71,20 @@ pub struct MapArgs {
     /// Reliability floor ε mixed into each sample's distribution [-], (0, 1].
     #[arg(long, default_value = "0.05", value_parser = float_above(0.0, 1.0, "-"))]
     pub floor: f64,
-    /// Weight of the IMM probabilities (where present) in a sample's distribution [-], 0–1.
-    #[arg(long, default_value = "0.5", value_parser = float_in(0.0, 1.0, "-"))]
+    /// Weight of the IMM probabilities (where present) in a sample's distribution [-], 0–1
+    /// (the default was chosen on the demo's seed-2 track; docs/map.md).
+    #[arg(long, default_value = "0.9", value_parser = float_in(0.0, 1.0, "-"))]
     pub imm_weight: f64,
     /// Classifier latency [s], 0–60: evidence is placed where the train was this long
-    /// before the sample (see docs/map.md for the measured value).
-    #[arg(long, default_value = "0", value_parser = float_in(0.0, 60.0, "s"))]
+    /// before the sample (default chosen on the demo's seed-2 track; docs/map.md).
+    #[arg(long, default_value = "0.3", value_parser = float_in(0.0, 60.0, "s"))]
     pub latency_s: f64,
     /// Classes counted as low adhesion, comma separated.
     #[arg(long, value_delimiter = ',', default_value = "low,very-low")]
     pub low_classes: Vec<String>,
-    /// Low-adhesion probability from which a bin belongs to a stretch [-], (0, 1).
-    #[arg(long, default_value = "0.8", value_parser = float_above(0.0, 0.999_999, "-"))]
+    /// Low-adhesion probability from which a bin belongs to a stretch [-], (0, 1); the
+    /// default: low adhesion more probable than not.
+    #[arg(long, default_value = "0.5", value_parser = float_above(0.0, 0.999_999, "-"))]
     pub threshold: f64,
     /// Shortest stretch reported [m], 0–1e5.
     #[arg(long, default_value = "20", value_parser = float_in(0.0, 1e5, "m"))]
@@ -104,7 +110,7 @@ pub struct MapArgs {
     #[arg(long)]
     pub alignment_output: Option<PathBuf>,
     /// Each pass's own map as one long CSV (pass, name, start_m, end_m, p_<class>…,
-    /// p_low, condition), e.g. for the route-map figure.
+    /// p_low_adhesion, condition), e.g. for the route-map figure.
     #[arg(long)]
     pub per_pass_output: Option<PathBuf>,
     /// Per-bin map CSV, or - for standard output (the report then goes to standard
@@ -151,6 +157,7 @@ pub fn run(args: &MapArgs) -> Result<()> {
     let align_params = AlignParams {
         max_offset_m: args.max_offset_m,
         max_scale_error: args.max_scale_error,
+        min_correlation: args.min_correlation,
         ..AlignParams::default()
     };
     let alignments: Vec<Alignment> = if args.sensors.is_empty() {

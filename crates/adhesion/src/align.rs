@@ -41,7 +41,10 @@ pub struct AlignParams {
     /// Shortest overlap accepted, as a share of the shorter pass \[-\], (0, 1].
     pub min_overlap: f64,
     /// Smallest peak correlation accepted \[-\], [0, 1): below it the passes are taken
-    /// for different track (another route, the other direction).
+    /// for different track (another route, the other direction). Default 0.5: on the
+    /// route demo, the same track at different speeds correlates at 0.93–0.997 and
+    /// different tracks (other irregularity seeds, 1.5 km) at 0.16 at best; the largest
+    /// chance correlation over the search grows for shorter passes (about 0.4 for 600 m).
     pub min_correlation: f64,
 }
 
@@ -54,7 +57,7 @@ impl Default for AlignParams {
             highpass_m: 60.0,
             lowpass_m: 2.0,
             min_overlap: 0.5,
-            min_correlation: 0.3,
+            min_correlation: 0.5,
         }
     }
 }

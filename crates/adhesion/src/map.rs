@@ -195,14 +195,16 @@ pub struct MapParams {
     pub looks_per_pass: f64,
     /// Reliability floor `ε` \[-\], (0, 1]. Default 0.05.
     pub floor: f64,
-    /// Weight of the IMM probabilities in a sample's distribution \[-\], [0, 1]. Default 0.5.
+    /// Weight of the IMM probabilities in a sample's distribution \[-\], [0, 1]. Default 0.9
+    /// (chosen on the demo's seed-2 track, docs/map.md).
     pub imm_weight: f64,
     /// Classifier latency \[s\], [0, 60]: evidence placed where the train was this long
-    /// before. Default 0.
+    /// before. Default 0.3 (chosen on the demo's seed-2 track).
     pub latency_s: f64,
     /// Names of the classes counted as low adhesion.
     pub low_classes: Vec<String>,
-    /// Low-adhesion probability above which a bin is in a stretch \[-\], (0, 1). Default 0.8.
+    /// Low-adhesion probability from which a bin is in a stretch \[-\], (0, 1). Default 0.5
+    /// (low adhesion more probable than not).
     pub threshold: f64,
     /// Shortest stretch reported \[m\], [0, 1e5]. Default 20.
     pub min_stretch_m: f64,
@@ -222,10 +224,10 @@ impl MapParams {
             prior: default_prior(classes),
             looks_per_pass: 1.0,
             floor: 0.05,
-            imm_weight: 0.5,
-            latency_s: 0.0,
+            imm_weight: 0.9,
+            latency_s: 0.3,
             low_classes: LOW_CLASSES.iter().map(|s| s.to_string()).collect(),
-            threshold: 0.8,
+            threshold: 0.5,
             min_stretch_m: 20.0,
             now_s: None,
             since_s: None,
@@ -651,14 +653,14 @@ impl Band {
 }
 
 impl RouteMap {
-    /// The per-bin CSV: `start_m, end_m, p_<class>…, p_low, condition, passes,
+    /// The per-bin CSV: `start_m, end_m, p_<class>…, p_low_adhesion, condition, passes,
     /// last_seen_s` (empty when no evidence).
     pub fn bins_csv(&self) -> String {
         let mut s = String::from("start_m,end_m");
         for c in &self.classes {
             let _ = write!(s, ",p_{c}");
         }
-        s.push_str(",p_low,condition,passes,last_seen_s\n");
+        s.push_str(",p_low_adhesion,condition,passes,last_seen_s\n");
         for b in &self.bins {
             let _ = write!(
                 s,
@@ -769,7 +771,7 @@ fn fmt_time(t: f64) -> String {
 }
 
 /// Each pass's own map (the pass alone, at its own latest time, so not aged), as one
-/// long CSV: `pass` (1-based), `name`, `start_m`, `end_m`, `p_<class>`…, `p_low`,
+/// long CSV: `pass` (1-based), `name`, `start_m`, `end_m`, `p_<class>`…, `p_low_adhesion`,
 /// `condition` — the rows of the route-map figure, beside the fused map.
 ///
 /// # Errors
@@ -785,7 +787,7 @@ pub fn per_pass_csv(
             let _ = write!(s, ",p_{c}");
         }
     }
-    s.push_str(",p_low,condition\n");
+    s.push_str(",p_low_adhesion,condition\n");
     let mut own = params.clone();
     own.since_s = None;
     for (k, (p, a)) in passes.iter().zip(to_route).enumerate() {
@@ -993,7 +995,7 @@ impl RouteMap {
             json_string(&mut props, name);
             let _ = write!(
                 props,
-                ",\"probability\":{},\"p_low\":{},\"passes\":{},\"last_seen\":{},\"start_m\":{},\"end_m\":{},\"band\":\"{}\"",
+                ",\"probability\":{},\"p_low_adhesion\":{},\"passes\":{},\"last_seen\":{},\"start_m\":{},\"end_m\":{},\"band\":\"{}\"",
                 b.posterior[c],
                 low_probability(b, &self.low),
                 b.passes,
@@ -1126,6 +1128,7 @@ mod tests {
         let cls = classes();
         let mut params = MapParams::for_classes(&cls);
         params.imm_weight = 0.3;
+        params.latency_s = 0.0;
         let mut passes = Vec::new();
         for k in 0..5u32 {
             let mut p = pass(
@@ -1226,6 +1229,7 @@ mod tests {
         }
         let al = vec![Alignment::IDENTITY; 6];
         let mut params = MapParams::for_classes(&classes());
+        params.latency_s = 0.0;
         params.since_s = Some(3.5 * 3600.0);
         let m = fuse(&passes, &al, &params).unwrap();
         assert_eq!(m.stretches.len(), 2, "{}", m.report());
@@ -1237,6 +1241,27 @@ mod tests {
         assert!(m.cleared.is_empty());
         assert!(m.stretches_csv().lines().nth(2).unwrap().ends_with(",true"));
         assert_eq!(m.bins_csv().lines().count(), m.bins.len() + 1);
+    }
+
+    /// The latency places evidence where the train was: 0.4 s at 25 m/s is 10 m back.
+    #[test]
+    fn latency_moves_the_evidence_back() {
+        let p = pass(0.0, 400.0, 0.9, |d| {
+            if (100.0..200.0).contains(&d) { 2 } else { 0 }
+        });
+        let mut params = MapParams::for_classes(&classes());
+        params.latency_s = 0.0;
+        let m = fuse(std::slice::from_ref(&p), &[Alignment::IDENTITY], &params).unwrap();
+        assert_eq!(
+            (m.stretches[0].start_m, m.stretches[0].end_m),
+            (100.0, 200.0)
+        );
+        params.latency_s = 0.4;
+        let m = fuse(&[p], &[Alignment::IDENTITY], &params).unwrap();
+        assert_eq!(
+            (m.stretches[0].start_m, m.stretches[0].end_m),
+            (90.0, 190.0)
+        );
     }
 
     #[test]
