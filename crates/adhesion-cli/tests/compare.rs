@@ -280,3 +280,49 @@ fn bad_input_is_refused_naming_the_line() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("name the columns with --column"));
 }
+
+/// The odometers of two runs are aligned on the track-fixed signal both carry (offset and
+/// scale, reported), so a column that follows the track agrees; `--offset-m` overrides.
+#[test]
+fn aligns_the_odometers_on_the_track_signal() {
+    use std::fmt::Write as _;
+    let dir = tempfile::tempdir().unwrap();
+    let track =
+        |d: f64| (d * 0.71).sin() + 0.6 * (d * 0.23 + 1.0).sin() + 0.4 * (d * 1.13 + 2.0).sin();
+    let write = |name: &str, o: f64, c: f64| {
+        let mut s = String::from("time_s,distance_m,bogie1_acc_lat_mps2,x\n");
+        for i in 0..2400 {
+            let d = 0.5 * f64::from(i);
+            let _ = writeln!(
+                s,
+                "{},{},{},{}",
+                d / 25.0,
+                o + c * d,
+                track(d),
+                track(d + 3.0)
+            );
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, s).unwrap();
+        p
+    };
+    let a = write("a.csv", 0.0, 1.0);
+    let b = write("b.csv", 17.0, 1.006);
+    let out = compare(&a, &b, &["--column", "x"]);
+    ok(&out);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let first = text.lines().next().unwrap();
+    // d_a = (d_b - 17) / 1.006: offset -16.90 m, scale 0.99404.
+    assert!(
+        first.starts_with("aligned on bogie1_acc_lat_mps2: offset -16.9"),
+        "{text}"
+    );
+    assert!(first.contains("scale 0.994"), "{text}");
+    assert!(regions(&compare(&a, &b, &["--column", "x"])).is_empty());
+    let manual = compare(&a, &b, &["--column", "x", "--offset-m", "-17"]);
+    ok(&manual);
+    let m = String::from_utf8(manual.stdout.clone()).unwrap();
+    assert!(m.starts_with("manual offset -17 m (--offset-m)"), "{m}");
+    // Without the scale the runs slide 7 m apart over 1.2 km: changes are reported.
+    assert!(!regions(&manual).is_empty(), "{m}");
+}

@@ -174,7 +174,7 @@ impl Track {
         let mut values: Vec<f64> = lo.iter().zip(&hi).map(|(a, b)| a - b).collect();
         let mean = values.iter().sum::<f64>() / n as f64;
         let sd = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
-        if !(sd > 0.0) || !sd.is_finite() {
+        if !(sd.is_finite() && sd > 0.0) {
             bail!("the alignment signal is constant: nothing to correlate");
         }
         for v in &mut values {

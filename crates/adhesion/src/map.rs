@@ -893,7 +893,8 @@ impl Route {
                     p.distance_m
                 );
             }
-            if !(p.lat_deg.abs() <= 90.0) || !(p.lon_deg.abs() <= 180.0) {
+            let inside = |v: f64, lim: f64| v.is_finite() && v.abs() <= lim;
+            if !inside(p.lat_deg, 90.0) || !inside(p.lon_deg, 180.0) {
                 bail!(
                     "[[point]] {n}: lat_deg {} / lon_deg {} outside ±90° / ±180°",
                     p.lat_deg,
@@ -1049,7 +1050,8 @@ fn json_string(s: &mut String, v: &str) {
 }
 
 #[cfg(test)]
-#[allow(clippy::unwrap_used)]
+// Closed-form checks read best with explicit class indices.
+#[allow(clippy::unwrap_used, clippy::needless_range_loop)]
 mod tests {
     use super::*;
 
