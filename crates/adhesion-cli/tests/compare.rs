@@ -312,12 +312,18 @@ fn aligns_the_odometers_on_the_track_signal() {
     ok(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     let first = text.lines().next().unwrap();
-    // d_a = (d_b - 17) / 1.006: offset -16.90 m, scale 0.99404.
+    // d_a = (d_b - 17) / 1.006: offset -16.90 m, scale 0.99404, within the search's
+    // resolution (a scale step of 2e-4 over 1.2 km moves the offset at 0 by 0.25 m).
     assert!(
-        first.starts_with("aligned on bogie1_acc_lat_mps2: offset -16.9"),
+        first.starts_with("aligned on bogie1_acc_lat_mps2: offset "),
         "{text}"
     );
-    assert!(first.contains("scale 0.994"), "{text}");
+    let num = |key: &str| -> f64 {
+        let rest = &first[first.find(key).unwrap() + key.len()..];
+        rest.split([' ', ',']).next().unwrap().parse().unwrap()
+    };
+    assert!((num("offset ") + 16.899).abs() < 0.3, "{first}");
+    assert!((num("scale ") - 0.994036).abs() < 3e-4, "{first}");
     assert!(regions(&compare(&a, &b, &["--column", "x"])).is_empty());
     let manual = compare(&a, &b, &["--column", "x", "--offset-m", "-17"]);
     ok(&manual);
