@@ -193,7 +193,7 @@ pub struct CreepCurveArgs {
     #[arg(
         long = "condition",
         value_delimiter = ',',
-        default_value = "dry,wet,low,very-low"
+        default_values_t = adhesion::creep::defaults::CONDITIONS.map(String::from)
     )]
     pub conditions: Vec<String>,
 
@@ -207,12 +207,12 @@ pub struct CreepCurveArgs {
     pub with_kalker: bool,
 
     /// Vehicle speed V [m/s], 0–150; sets the slip velocity w = s·V of the friction law.
-    #[arg(long, default_value = "30", value_parser = float_in(0.0, 150.0, "m/s"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::SPEED_MPS, value_parser = float_in(0.0, 150.0, "m/s"))]
     pub speed: f64,
 
     /// Normal load Q on the contact [N], (0, 1e6]. Default: a Mk3 coach wheel, about
     /// 36 t / 8 wheels.
-    #[arg(long, default_value = "44000", value_parser = float_above(0.0, 1e6, "N"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::NORMAL_LOAD_N, value_parser = float_above(0.0, 1e6, "N"))]
     pub normal_load: f64,
 
     /// Contact semi-axes A,B [m] (A along the track, B lateral), each in (0, 0.1]. If
@@ -221,7 +221,7 @@ pub struct CreepCurveArgs {
     pub semi_axes: Option<(f64, f64)>,
 
     /// Hertz: wheel rolling radius [m], (0, 2].
-    #[arg(long, default_value = "0.457", value_parser = float_above(0.0, 2.0, "m"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::WHEEL_RADIUS_M, value_parser = float_above(0.0, 2.0, "m"))]
     pub wheel_radius: f64,
 
     /// Hertz: wheel tread transverse radius [m] (negative for a concave, worn tread);
@@ -230,27 +230,27 @@ pub struct CreepCurveArgs {
     pub wheel_profile_radius: Option<f64>,
 
     /// Hertz: rail head transverse (crown) radius [m], (0, 100].
-    #[arg(long, default_value = "0.3", value_parser = float_above(0.0, 100.0, "m"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::RAIL_PROFILE_RADIUS_M, value_parser = float_above(0.0, 100.0, "m"))]
     pub rail_profile_radius: f64,
 
     /// Hertz: Young's modulus E [Pa], (0, 1e12].
-    #[arg(long, default_value = "2.1e11", value_parser = float_above(0.0, 1e12, "Pa"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::YOUNGS_MODULUS_PA, value_parser = float_above(0.0, 1e12, "Pa"))]
     pub youngs_modulus: f64,
 
     /// Shear modulus G [Pa], (0, 1e12].
-    #[arg(long, default_value = "8.2e10", value_parser = float_above(0.0, 1e12, "Pa"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::SHEAR_MODULUS_PA, value_parser = float_above(0.0, 1e12, "Pa"))]
     pub shear_modulus: f64,
 
     /// Poisson's ratio ν [-], (0, 0.5).
-    #[arg(long, default_value = "0.28", value_parser = float_above(0.0, 0.4999, "-"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::POISSON, value_parser = float_above(0.0, 0.4999, "-"))]
     pub poisson: f64,
 
     /// Largest creepage magnitude [-], (0, 1].
-    #[arg(long, default_value = "0.02", value_parser = float_above(0.0, 1.0, "-"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::CREEPAGE_MAX, value_parser = float_above(0.0, 1.0, "-"))]
     pub creepage_max: f64,
 
     /// Number of creepage points per condition, from 0 to --creepage-max (2–1000000).
-    #[arg(long, default_value = "201", value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::POINTS, value_parser = clap::value_parser!(u32).range(2..=1_000_000))]
     pub points: u32,
 
     /// Creepage direction: longitudinal, lateral, or an angle in degrees from the

@@ -4,17 +4,18 @@
 //! another; what two commands share lives here or in the library.
 
 use crate::args::ClassifyOptions;
-use adhesion::design::{EstimatorDesign, PriorChoice};
+use adhesion::design::{EstimatorDesign, EstimatorOptions};
 use adhesion::{Result, io};
 use fusion::{Calibration, ModeModels};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// The estimator design the flags choose: the vehicle (`--vehicle`, default the bundled
-/// Mk3), the tuning (`--tuning`, default the bundled one; sample rate `1 / dt_s`) and the
-/// force prior (`--fixed-prior` → the tuning's one prior, `--schedule [FILE]` → that
-/// schedule or the bundled one, else [`PriorChoice::resolve`]); `have_speed` says whether
-/// the data carry a speed signal.
+/// The estimator design the flags choose (`adhesion::design::EstimatorOptions::design`):
+/// the vehicle (`--vehicle`), the tuning (`--tuning`; sample rate `1 / dt_s`) and the
+/// force prior (`--fixed-prior`, `--schedule [FILE]`, else [`PriorChoice::resolve`]);
+/// `have_speed` says whether the data carry a speed signal.
+///
+/// [`PriorChoice::resolve`]: adhesion::design::PriorChoice::resolve
 pub fn estimator_design(
     vehicle: Option<&Path>,
     tuning: Option<&Path>,
@@ -23,16 +24,13 @@ pub fn estimator_design(
     have_speed: bool,
     dt_s: f64,
 ) -> Result<EstimatorDesign> {
-    let v = io::load_vehicle(vehicle)?;
-    let t = io::load_tuning(tuning, dt_s)?;
-    let requested = match (fixed_prior, schedule) {
-        (true, _) => Some(PriorChoice::Fixed),
-        (false, Some(Some(p))) => Some(PriorChoice::Schedule(io::load_schedule(p)?)),
-        (false, Some(None)) => Some(PriorChoice::Bundled),
-        (false, None) => None,
-    };
-    let prior = PriorChoice::resolve(requested, tuning.is_some(), have_speed);
-    adhesion::design::design(&v, &t, prior)
+    EstimatorOptions {
+        vehicle: vehicle.map(Path::to_path_buf),
+        tuning: tuning.map(Path::to_path_buf),
+        schedule: schedule.cloned(),
+        fixed_prior,
+    }
+    .design(have_speed, dt_s)
 }
 
 /// The calibration (`--calibration`, default the bundled one) and, unless `--no-imm`, the

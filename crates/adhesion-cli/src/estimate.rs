@@ -53,7 +53,7 @@ pub struct EstimateArgs {
     #[arg(long, value_delimiter = ',')]
     pub keep: Vec<String>,
     /// Settling time excluded from R² [s], 0–600.
-    #[arg(long, default_value = "2", value_parser = float_in(0.0, 600.0, "s"))]
+    #[arg(long, default_value_t = adhesion::scores::DEFAULT_R2_SETTLE_S, value_parser = float_in(0.0, 600.0, "s"))]
     pub settle: f64,
     /// Do not print the summary (R², gaps) on standard error.
     #[arg(long, short)]

@@ -44,13 +44,13 @@ pub struct RunArgs {
     #[arg(long)]
     pub track: bool,
     /// Settling time excluded from the estimator's R² [s].
-    #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    #[arg(long, default_value_t = adhesion::scores::DEFAULT_R2_SETTLE_S, value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub score_settle: f64,
     /// Settling time excluded from the classification scores [s].
-    #[arg(long, default_value = "10", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    #[arg(long, default_value_t = EvaluateParams::default().settle_s, value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub evaluate_settle: f64,
     /// A classification must hold this long to count as a detection or a false alarm [s].
-    #[arg(long, default_value = "1", value_parser = crate::args::float_in(0.0, 60.0, "s"))]
+    #[arg(long, default_value_t = EvaluateParams::default().min_alarm_s, value_parser = crate::args::float_in(0.0, 60.0, "s"))]
     pub min_alarm: f64,
     /// Write the per-channel estimator scores to this CSV (channel, r2, rms_true, rms_error).
     #[arg(long)]
@@ -60,22 +60,13 @@ pub struct RunArgs {
     pub classification_scores: Option<std::path::PathBuf>,
 }
 
-/// Whether the user said anything about adhesion or the scenario (else the main-job
-/// scenario is used).
-fn scenario_given(a: &SimulateArgs) -> bool {
-    a.scenario.is_some()
-        || a.condition.is_some()
-        || a.step_at.is_some()
-        || !a.patches.is_empty()
-        || a.conditions_file.is_some()
-}
-
 /// Runs the command.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let default = if scenario_given(&args.scenario) {
+    // Without --scenario and without an adhesion flag: the main job.
+    let default = if args.scenario.scenario.is_some() {
         ScenarioFile::default()
     } else {
-        adhesion::scenarios::main_job()?
+        crate::scenario_args::options(&args.scenario)?.run_base()?
     };
     let resolved = crate::scenario_args::resolve_over(&args.scenario, default)?;
     let sc = &resolved.scenario;

@@ -4,6 +4,7 @@
 
 use crate::args::{float_above, float_in};
 use adhesion::io::{ResolvedScenario, resolve_scenario};
+use adhesion::scenarios::ScenarioOptions;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -117,9 +118,50 @@ pub fn resolve(args: &SimulateArgs) -> Result<ResolvedScenario> {
     resolve_over(args, ScenarioFile::default())
 }
 
+/// The library's scenario options of the flags (the compact forms parsed here, in flag
+/// order, so that the first bad one is reported).
+pub fn options(args: &SimulateArgs) -> Result<ScenarioOptions> {
+    Ok(ScenarioOptions {
+        vehicle_file: args.vehicle.clone(),
+        speed_mps: args.speed,
+        speed_profile: match &args.speed_profile {
+            Some(p) => Some(adhesion::scenarios::parse_speed_profile(p)?),
+            None => None,
+        },
+        duration_s: args.duration,
+        condition: args.condition.clone(),
+        conditions_file: args.conditions_file.clone(),
+        step: args.step_at.zip(args.step_to.clone()),
+        patches: args
+            .patches
+            .iter()
+            .map(|p| adhesion::scenarios::parse_patch(p))
+            .collect::<adhesion::Result<_>>()?,
+        seed: args.seed,
+        irregularity_scale: args.irregularity_scale,
+        irregularity_level: args.irregularity_level,
+        irregularity_seed: args.irregularity_seed,
+        irregularity_file: args.irregularity_file.clone(),
+        sample_rate_hz: args.sample_rate,
+        accel_noise_mps2: args.accel_noise,
+        gyro_noise_radps: args.gyro_noise,
+        accel_bias_mps2: args.accel_bias,
+        gyro_bias_radps: args.gyro_bias,
+        sensor_preset: args.sensor_preset,
+        settle_s: args.settle,
+        creep_law: args.creep_law,
+        curves: args
+            .curves
+            .iter()
+            .map(|c| adhesion::scenarios::parse_curve(c))
+            .collect::<adhesion::Result<_>>()?,
+        track_file: args.track_file.clone(),
+    })
+}
+
 /// As [`resolve`], with `default` as the scenario when `--scenario` is not given.
 pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<ResolvedScenario> {
-    let (mut file, base) = match &args.scenario {
+    let (file, base) = match &args.scenario {
         Some(p) => {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read scenario file {}", p.display()))?;
@@ -129,98 +171,7 @@ pub fn resolve_over(args: &SimulateArgs, default: ScenarioFile) -> Result<Resolv
         }
         None => (default, PathBuf::new()),
     };
-    let rel = |s: &str| -> PathBuf {
-        let p = PathBuf::from(s);
-        if p.is_absolute() { p } else { base.join(p) }
-    };
-    if let Some(v) = &args.vehicle {
-        file.vehicle_file = Some(v.display().to_string());
-    } else if let Some(v) = &file.vehicle_file {
-        file.vehicle_file = Some(rel(v).display().to_string());
-    }
-    if let Some(v) = args.speed {
-        file.speed.constant_mps = Some(v);
-        file.speed.profile = None;
-    }
-    if let Some(p) = &args.speed_profile {
-        file.speed.profile = Some(adhesion::scenarios::parse_speed_profile(p)?);
-        file.speed.constant_mps = None;
-    }
-    if let Some(d) = args.duration {
-        file.duration_s = d;
-    }
-    if let Some(c) = &args.condition {
-        file.adhesion.default = c.clone();
-    }
-    if let Some(c) = &args.conditions_file {
-        file.adhesion.conditions_file = Some(c.display().to_string());
-    } else if let Some(c) = &file.adhesion.conditions_file {
-        file.adhesion.conditions_file = Some(rel(c).display().to_string());
-    }
-    if let (Some(t), Some(to)) = (args.step_at, &args.step_to) {
-        file.adhesion.step_at_s = Some(t);
-        file.adhesion.step_to = Some(to.clone());
-    }
-    for p in &args.patches {
-        file.adhesion
-            .patches
-            .push(adhesion::scenarios::parse_patch(p)?);
-    }
-    if let Some(s) = args.seed {
-        file.seed = s;
-    }
-    if let Some(s) = args.irregularity_scale {
-        file.irregularity.scale = s;
-    }
-    if let Some(l) = args.irregularity_level {
-        file.irregularity.level = l;
-    }
-    if let Some(s) = args.irregularity_seed {
-        file.irregularity.seed = Some(s);
-    }
-    if let Some(f) = &args.irregularity_file {
-        file.irregularity.file = Some(f.display().to_string());
-    } else if let Some(f) = &file.irregularity.file {
-        file.irregularity.file = Some(rel(f).display().to_string());
-    }
-    if let Some(r) = args.sample_rate {
-        file.sample_rate_hz = r;
-    }
-    if let Some(v) = args.accel_noise {
-        file.sensors.accel_noise_mps2 = v;
-    }
-    if let Some(v) = args.gyro_noise {
-        file.sensors.gyro_noise_radps = v;
-    }
-    if let Some(v) = args.accel_bias {
-        file.sensors.accel_bias_mps2 = v;
-    }
-    if let Some(v) = args.gyro_bias {
-        file.sensors.gyro_bias_radps = v;
-    }
-    if let Some(p) = args.sensor_preset {
-        file.sensors.preset = p;
-    }
-    if let Some(v) = args.settle {
-        file.settle_s = v;
-    }
-    if let Some(l) = args.creep_law {
-        file.creep_law = l;
-    }
-    if !args.curves.is_empty() {
-        file.track.file = None;
-        file.track.curves = args
-            .curves
-            .iter()
-            .map(|c| adhesion::scenarios::parse_curve(c))
-            .collect::<adhesion::Result<_>>()?;
-    }
-    if let Some(f) = &args.track_file {
-        file.track.curves.clear();
-        file.track.file = Some(f.display().to_string());
-    } else if let Some(f) = &file.track.file {
-        file.track.file = Some(rel(f).display().to_string());
-    }
+    let file = options(args)?.apply(file, &base);
     match &args.scenario {
         Some(p) => resolve_scenario(file)
             .with_context(|| format!("in scenario file {} (with the flags given)", p.display())),

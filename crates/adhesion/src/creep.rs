@@ -47,6 +47,58 @@ pub struct CreepCurvePlan {
     pub direction: (f64, f64),
 }
 
+/// The defaults of a creep-curve plan (the `creep-curve` flags' and the Python
+/// `creep_curve`'s): a Mk3 wheel (0.457 m rolling radius, conical tread) on a 0.3 m rail
+/// crown under 44 kN, steel, 0–2 % longitudinal creepage in 201 points at 30 m/s.
+pub mod defaults {
+    /// Conditions drawn.
+    pub const CONDITIONS: [&str; 4] = ["dry", "wet", "low", "very-low"];
+    /// Vehicle speed \[m/s\].
+    pub const SPEED_MPS: f64 = 30.0;
+    /// Normal load \[N\].
+    pub const NORMAL_LOAD_N: f64 = 44000.0;
+    /// Wheel rolling radius \[m\].
+    pub const WHEEL_RADIUS_M: f64 = 0.457;
+    /// Rail head crown radius \[m\].
+    pub const RAIL_PROFILE_RADIUS_M: f64 = 0.3;
+    /// Young's modulus \[Pa\].
+    pub const YOUNGS_MODULUS_PA: f64 = 2.1e11;
+    /// Shear modulus \[Pa\].
+    pub const SHEAR_MODULUS_PA: f64 = 8.2e10;
+    /// Poisson's ratio \[-\].
+    pub const POISSON: f64 = 0.28;
+    /// Largest creepage \[-\].
+    pub const CREEPAGE_MAX: f64 = 0.02;
+    /// Points per curve.
+    pub const POINTS: u32 = 201;
+}
+
+impl Default for CreepCurvePlan {
+    /// The [`defaults`]: a Hertz ellipse, longitudinal creepage, without the Kalker line.
+    fn default() -> Self {
+        use defaults as d;
+        Self {
+            conditions: d::CONDITIONS.iter().map(|c| c.to_string()).collect(),
+            with_kalker: false,
+            speed_mps: d::SPEED_MPS,
+            normal_load_n: d::NORMAL_LOAD_N,
+            ellipse: EllipseSpec::Hertz(HertzInputs {
+                normal_load_n: d::NORMAL_LOAD_N,
+                wheel_rolling_radius_m: d::WHEEL_RADIUS_M,
+                wheel_transverse_radius_m: None,
+                rail_transverse_radius_m: d::RAIL_PROFILE_RADIUS_M,
+                youngs_modulus_pa: d::YOUNGS_MODULUS_PA,
+                poisson_ratio: d::POISSON,
+            }),
+            shear_modulus_pa: d::SHEAR_MODULUS_PA,
+            poisson: d::POISSON,
+            creepage_max: d::CREEPAGE_MAX,
+            points: d::POINTS as usize,
+            direction: (1.0, 0.0),
+        }
+    }
+}
+
 /// The laws and the contact of a [`CreepCurvePlan`], ready to evaluate.
 #[derive(Debug)]
 pub struct CreepCurves {

@@ -62,3 +62,43 @@ pub fn with_sample_interval(mut tuning: EstimatorTuning, dt_s: f64) -> Result<Es
     tuning.sample_rate_hz = rate;
     Ok(tuning)
 }
+
+/// The estimator options every front end shares (`--vehicle`, `--tuning`, `--schedule
+/// [FILE]`, `--fixed-prior`; the Python `Estimator`'s keyword arguments).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct EstimatorOptions {
+    /// Vehicle TOML (default the bundled Mk3).
+    pub vehicle: Option<std::path::PathBuf>,
+    /// Estimator tuning TOML (default the bundled one).
+    pub tuning: Option<std::path::PathBuf>,
+    /// A speed schedule was asked for: `Some(None)` the bundled one, `Some(Some(p))` that
+    /// TOML.
+    pub schedule: Option<Option<std::path::PathBuf>>,
+    /// The tuning's one force prior at every speed.
+    pub fixed_prior: bool,
+}
+
+impl EstimatorOptions {
+    /// The design these options choose for data at sample interval `dt_s`, with or
+    /// without a speed signal (`have_speed`): the vehicle and the tuning (sample rate
+    /// `1 / dt_s`) loaded through [`crate::io`], the force prior by
+    /// [`PriorChoice::resolve`] (`fixed_prior` → the tuning's one prior, a schedule → that
+    /// schedule, else the bundled schedule when the data have a speed and no tuning is
+    /// given).
+    ///
+    /// # Errors
+    /// A file that cannot be read or is invalid; a sample rate outside 10–2000 Hz; a
+    /// design the estimator refuses.
+    pub fn design(&self, have_speed: bool, dt_s: f64) -> Result<EstimatorDesign> {
+        let v = crate::io::load_vehicle(self.vehicle.as_deref())?;
+        let t = crate::io::load_tuning(self.tuning.as_deref(), dt_s)?;
+        let requested = match (self.fixed_prior, &self.schedule) {
+            (true, _) => Some(PriorChoice::Fixed),
+            (false, Some(Some(p))) => Some(PriorChoice::Schedule(crate::io::load_schedule(p)?)),
+            (false, Some(None)) => Some(PriorChoice::Bundled),
+            (false, None) => None,
+        };
+        let prior = PriorChoice::resolve(requested, self.tuning.is_some(), have_speed);
+        design(&v, &t, prior)
+    }
+}

@@ -5,6 +5,7 @@ use crate::bail;
 use crate::error::{Result, ResultExt as _};
 use rand_chacha::ChaCha8Rng;
 use rand_chacha::rand_core::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
 use vehicle_dynamics::scenario::CreepLawChoice;
 use vehicle_dynamics::scenario::Patch;
 use vehicle_dynamics::track::CurveSpec;
@@ -132,6 +133,178 @@ impl CaseSpec {
             );
         }
         f
+    }
+}
+
+/// The scenario options every front end shares (the flags of `simulate` and `run`, the
+/// keyword arguments of the Python `simulate` and `run_chain`): each one given overrides
+/// the base scenario's value; an option not given keeps it. The defaults are therefore
+/// the base's: [`ScenarioFile::default`] (30 m/s, 60 s, dry, seed 1, 200 Hz, …) or, for
+/// `run` without an adhesion option, [`main_job`] ([`ScenarioOptions::run_base`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ScenarioOptions {
+    /// Vehicle TOML (default: the base's, else the bundled Mk3).
+    pub vehicle_file: Option<PathBuf>,
+    /// Constant speed \[m/s\] (replaces a speed profile).
+    pub speed_mps: Option<f64>,
+    /// Speed profile (time \[s\], speed \[m/s\]) points (replaces a constant speed).
+    pub speed_profile: Option<Vec<[f64; 2]>>,
+    /// Recorded duration \[s\].
+    pub duration_s: Option<f64>,
+    /// Adhesion condition outside patches.
+    pub condition: Option<String>,
+    /// TOML of extra adhesion conditions.
+    pub conditions_file: Option<PathBuf>,
+    /// Step test: (time \[s\], condition) the leading wheelset enters.
+    pub step: Option<(f64, String)>,
+    /// Adhesion patches added after the base's (later ones win).
+    pub patches: Vec<Patch>,
+    /// Seed of every random choice.
+    pub seed: Option<u64>,
+    /// Irregularity scale factor \[-\].
+    pub irregularity_scale: Option<f64>,
+    /// ERRI B176 irregularity level.
+    pub irregularity_level: Option<IrregularityLevel>,
+    /// Seed of the irregularity alone.
+    pub irregularity_seed: Option<u64>,
+    /// Measured alignment CSV.
+    pub irregularity_file: Option<PathBuf>,
+    /// Output sample rate \[Hz\].
+    pub sample_rate_hz: Option<f64>,
+    /// Accelerometer noise rms \[m/s²\].
+    pub accel_noise_mps2: Option<f64>,
+    /// Gyro noise rms \[rad/s\].
+    pub gyro_noise_radps: Option<f64>,
+    /// Accelerometer bias \[m/s²\].
+    pub accel_bias_mps2: Option<f64>,
+    /// Gyro bias \[rad/s\].
+    pub gyro_bias_radps: Option<f64>,
+    /// Sensor error preset.
+    pub sensor_preset: Option<SensorPreset>,
+    /// Run-in before t = 0 \[s\].
+    pub settle_s: Option<f64>,
+    /// Creep law at the contacts.
+    pub creep_law: Option<CreepLawChoice>,
+    /// Curves (non-empty: replace the base's route and track file).
+    pub curves: Vec<CurveSpec>,
+    /// Track geometry CSV (replaces the curves).
+    pub track_file: Option<PathBuf>,
+}
+
+impl ScenarioOptions {
+    /// Whether any adhesion option is given (`run` then starts from the default scenario
+    /// rather than the main job).
+    pub fn sets_adhesion(&self) -> bool {
+        self.condition.is_some()
+            || self.step.is_some()
+            || !self.patches.is_empty()
+            || self.conditions_file.is_some()
+    }
+
+    /// The base scenario of `run` without a scenario file: the main job unless an
+    /// adhesion option is given, else [`ScenarioFile::default`].
+    ///
+    /// # Errors
+    /// Never for the bundled main job (checked by a test).
+    pub fn run_base(&self) -> Result<ScenarioFile> {
+        if self.sets_adhesion() {
+            Ok(ScenarioFile::default())
+        } else {
+            main_job()
+        }
+    }
+
+    /// `file` with these options applied; file names inside `file` are taken relative
+    /// to `base_dir` (the folder of the scenario file it came from), those given here as
+    /// they are.
+    pub fn apply(&self, mut file: ScenarioFile, base_dir: &Path) -> ScenarioFile {
+        let rel = |s: &str| -> String {
+            let p = PathBuf::from(s);
+            if p.is_absolute() { p } else { base_dir.join(p) }
+                .display()
+                .to_string()
+        };
+        if let Some(v) = &self.vehicle_file {
+            file.vehicle_file = Some(v.display().to_string());
+        } else if let Some(v) = &file.vehicle_file {
+            file.vehicle_file = Some(rel(v));
+        }
+        if let Some(v) = self.speed_mps {
+            file.speed.constant_mps = Some(v);
+            file.speed.profile = None;
+        }
+        if let Some(p) = &self.speed_profile {
+            file.speed.profile = Some(p.clone());
+            file.speed.constant_mps = None;
+        }
+        if let Some(d) = self.duration_s {
+            file.duration_s = d;
+        }
+        if let Some(c) = &self.condition {
+            file.adhesion.default = c.clone();
+        }
+        if let Some(c) = &self.conditions_file {
+            file.adhesion.conditions_file = Some(c.display().to_string());
+        } else if let Some(c) = &file.adhesion.conditions_file {
+            file.adhesion.conditions_file = Some(rel(c));
+        }
+        if let Some((t, to)) = &self.step {
+            file.adhesion.step_at_s = Some(*t);
+            file.adhesion.step_to = Some(to.clone());
+        }
+        file.adhesion.patches.extend(self.patches.iter().cloned());
+        if let Some(s) = self.seed {
+            file.seed = s;
+        }
+        if let Some(s) = self.irregularity_scale {
+            file.irregularity.scale = s;
+        }
+        if let Some(l) = self.irregularity_level {
+            file.irregularity.level = l;
+        }
+        if let Some(s) = self.irregularity_seed {
+            file.irregularity.seed = Some(s);
+        }
+        if let Some(f) = &self.irregularity_file {
+            file.irregularity.file = Some(f.display().to_string());
+        } else if let Some(f) = &file.irregularity.file {
+            file.irregularity.file = Some(rel(f));
+        }
+        if let Some(r) = self.sample_rate_hz {
+            file.sample_rate_hz = r;
+        }
+        if let Some(v) = self.accel_noise_mps2 {
+            file.sensors.accel_noise_mps2 = v;
+        }
+        if let Some(v) = self.gyro_noise_radps {
+            file.sensors.gyro_noise_radps = v;
+        }
+        if let Some(v) = self.accel_bias_mps2 {
+            file.sensors.accel_bias_mps2 = v;
+        }
+        if let Some(v) = self.gyro_bias_radps {
+            file.sensors.gyro_bias_radps = v;
+        }
+        if let Some(p) = self.sensor_preset {
+            file.sensors.preset = p;
+        }
+        if let Some(v) = self.settle_s {
+            file.settle_s = v;
+        }
+        if let Some(l) = self.creep_law {
+            file.creep_law = l;
+        }
+        if !self.curves.is_empty() {
+            file.track.file = None;
+            file.track.curves = self.curves.clone();
+        }
+        if let Some(f) = &self.track_file {
+            file.track.curves.clear();
+            file.track.file = Some(f.display().to_string());
+        } else if let Some(f) = &file.track.file {
+            file.track.file = Some(rel(f));
+        }
+        file
     }
 }
 

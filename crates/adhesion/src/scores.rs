@@ -54,6 +54,10 @@ impl R2Acc {
     }
 }
 
+/// Default settling time excluded from the estimator's R² \[s\] (`run --score-settle`,
+/// `estimate --settle`, the Python `run_chain`).
+pub const DEFAULT_R2_SETTLE_S: f64 = 2.0;
+
 /// What one scored run of the chain gives.
 #[derive(Debug, Clone)]
 pub struct Outcome {
