@@ -39,14 +39,19 @@ pub fn magnitude_limit(column: &str) -> Option<(f64, &'static str)> {
 /// Checks that `time` is finite, increasing and uniform within 1e-6 relative (or 1 µs),
 /// and returns the sample interval. Errors name the line.
 pub fn uniform_interval(name: &str, time: &[f64], lines: &[u64]) -> Result<f64> {
+    uniform_interval_at(name, time, |k| format!("line {}", lines[k]))
+}
+
+/// [`uniform_interval`] with the place of sample `k` named by `at(k)` ("line 7", "row 5").
+pub fn uniform_interval_at(name: &str, time: &[f64], at: impl Fn(usize) -> String) -> Result<f64> {
     if time.len() < 2 {
         bail!("{name}: needs at least 2 rows to know the sample interval");
     }
     let dt = time[1] - time[0];
     if !(dt.is_finite() && dt > 0.0) {
         bail!(
-            "{name}: line {}: time_s must increase (got {} after {})",
-            lines[1],
+            "{name}: {}: time_s must increase (got {} after {})",
+            at(1),
             time[1],
             time[0]
         );
@@ -56,14 +61,55 @@ pub fn uniform_interval(name: &str, time: &[f64], lines: &[u64]) -> Result<f64> 
         let step = time[k] - time[k - 1];
         if !time[k].is_finite() || (step - dt).abs() > tol.max(1e-9 * time[k].abs()) {
             bail!(
-                "{name}: line {}: non-uniform time step {} s (the first step is {} s); the sample interval must be uniform",
-                lines[k],
+                "{name}: {}: non-uniform time step {} s (the first step is {} s); the sample interval must be uniform",
+                at(k),
                 step,
                 dt
             );
         }
     }
     Ok(dt)
+}
+
+/// The per-sample check of the 14 sensor values (in
+/// [`vehicle_dynamics::sensor_column_names`] order), built once: an infinite value or one
+/// beyond its plausible magnitude ([`magnitude_limit`]) is refused; NaN (a gap) passes.
+#[derive(Debug, Clone)]
+pub struct SensorCheck {
+    names: Vec<String>,
+    limits: [(f64, &'static str); 14],
+}
+
+impl Default for SensorCheck {
+    fn default() -> Self {
+        let names = vehicle_dynamics::sensor_column_names();
+        let limits =
+            std::array::from_fn(|k| magnitude_limit(&names[k]).unwrap_or((f64::INFINITY, "")));
+        Self { names, limits }
+    }
+}
+
+impl SensorCheck {
+    /// Checks one sample; `at` names the place ("x.csv: line 7"), the error adds the
+    /// column. Nothing allocated unless refused.
+    ///
+    /// # Errors
+    /// The first value refused.
+    pub fn check(&self, at: &dyn std::fmt::Display, sensors: &[f64; 14]) -> Result<()> {
+        for (k, v) in sensors.iter().enumerate() {
+            if v.is_infinite() {
+                bail!("{at}, column '{}': infinite value", self.names[k]);
+            }
+            let (limit, cause) = self.limits[k];
+            if v.abs() > limit {
+                bail!(
+                    "{at}, column '{}': {v} is beyond ±{limit} ({cause})",
+                    self.names[k]
+                );
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Refuses a speed the indicators cannot use (1–100 m/s); `what` names the source and

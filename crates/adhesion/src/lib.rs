@@ -8,6 +8,7 @@
 //! | module | what |
 //! |---|---|
 //! | [`analysis`] | the signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns |
+//! | [`batch`] | the chain on columns in memory (the Python package's entry points) |
 //! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
 //! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
 //! | [`creep`] | creep curves of adhesion conditions |
@@ -34,6 +35,7 @@
 //! ```
 
 pub mod analysis;
+pub mod batch;
 pub mod chain;
 pub mod compare;
 pub mod creep;

@@ -70,19 +70,31 @@ pub fn simulate_header() -> Vec<String> {
     h
 }
 
-/// Writes one sample as a simulate-CSV line into `line` (cleared first).
-pub fn format_simulate_row(s: &Sample, names: &[String], line: &mut String) {
-    line.clear();
+/// One cell of a simulate row: a number, or a condition name (`ws<i>_adhesion_true`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cell<'a> {
+    /// A number (SI, the column's unit).
+    Number(f64),
+    /// A condition name.
+    Name(&'a str),
+}
+
+/// Visits the cells of one sample in [`simulate_header`] order: what the CSV writer
+/// ([`format_simulate_row`]) and the in-memory columns ([`crate::batch`]) share. Numbers
+/// come as `v + 0.0` (negative zero as 0, as the CSV writes it).
+pub fn simulate_cells<'n>(s: &Sample, names: &'n [String], mut visit: impl FnMut(Cell<'n>)) {
     let t = &s.truth;
-    let mut push = |v: f64| {
-        // `+ 0.0` writes negative zero as 0.
-        let _ = write!(line, "{},", v + 0.0);
+    let mut cell = |c: Cell<'n>| {
+        visit(match c {
+            Cell::Number(v) => Cell::Number(v + 0.0),
+            name => name,
+        })
     };
-    push(s.time_s);
-    push(s.distance_m);
-    push(s.speed_mps);
+    cell(Cell::Number(s.time_s));
+    cell(Cell::Number(s.distance_m));
+    cell(Cell::Number(s.speed_mps));
     for v in s.sensors.values() {
-        push(v);
+        cell(Cell::Number(v));
     }
     for arr in [
         &t.force_lat_n,
@@ -96,16 +108,29 @@ pub fn format_simulate_row(s: &Sample, names: &[String], line: &mut String) {
         &t.yaw_rate_radps,
     ] {
         for v in arr {
-            push(*v);
+            cell(Cell::Number(*v));
         }
     }
     for idx in &t.adhesion {
-        line.push_str(&names[*idx]);
-        line.push(',');
+        cell(Cell::Name(&names[*idx]));
     }
     for v in t.curvature_1pm.iter().chain(&t.cant_rad) {
-        let _ = write!(line, "{},", v + 0.0);
+        cell(Cell::Number(*v));
     }
+}
+
+/// Writes one sample as a simulate-CSV line into `line` (cleared first).
+pub fn format_simulate_row(s: &Sample, names: &[String], line: &mut String) {
+    line.clear();
+    simulate_cells(s, names, |c| {
+        match c {
+            Cell::Number(v) => {
+                let _ = write!(line, "{v}");
+            }
+            Cell::Name(n) => line.push_str(n),
+        }
+        line.push(',');
+    });
     line.pop();
     line.push('\n');
 }
@@ -146,6 +171,34 @@ pub fn adhesion_header(classes: &[String]) -> String {
     h.join(",")
 }
 
+/// Visits the cells of one adhesion row in [`adhesion_header`] order: what the CSV
+/// writer ([`format_adhesion_row`]) and the in-memory columns ([`crate::batch`]) share.
+/// Time, distance and speed come as `v + 0.0` (negative zero as 0).
+pub fn adhesion_cells<'n>(
+    t: f64,
+    distance_m: f64,
+    speed_mps: f64,
+    classes: &'n [String],
+    c: &Classification,
+    mut cell: impl FnMut(Cell<'n>),
+) {
+    cell(Cell::Number(t + 0.0));
+    cell(Cell::Number(distance_m + 0.0));
+    cell(Cell::Number(speed_mps + 0.0));
+    cell(Cell::Name(&classes[c.condition]));
+    cell(Cell::Number(c.confidence));
+    cell(Cell::Number(c.crisp));
+    for v in c.indicators.values() {
+        cell(Cell::Number(v));
+    }
+    for v in c.coordinates {
+        cell(Cell::Number(v));
+    }
+    for v in &c.mode_probabilities {
+        cell(Cell::Number(*v));
+    }
+}
+
 /// Formats one adhesion CSV row (without the newline) into `line`.
 pub fn format_adhesion_row(
     line: &mut String,
@@ -156,25 +209,16 @@ pub fn format_adhesion_row(
     c: &Classification,
 ) {
     line.clear();
-    let _ = write!(
-        line,
-        "{},{},{},{},{},{}",
-        t + 0.0,
-        distance_m + 0.0,
-        speed_mps + 0.0,
-        classes[c.condition],
-        c.confidence,
-        c.crisp
-    );
-    for v in c.indicators.values() {
-        let _ = write!(line, ",{v}");
-    }
-    for v in c.coordinates {
-        let _ = write!(line, ",{v}");
-    }
-    for v in &c.mode_probabilities {
-        let _ = write!(line, ",{v}");
-    }
+    adhesion_cells(t, distance_m, speed_mps, classes, c, |cell| {
+        match cell {
+            Cell::Number(v) => {
+                let _ = write!(line, "{v}");
+            }
+            Cell::Name(n) => line.push_str(n),
+        }
+        line.push(',');
+    });
+    line.pop();
 }
 
 /// Header of a per-case output of `sweep`: the adhesion CSV plus the condition under the

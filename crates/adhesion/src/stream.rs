@@ -14,8 +14,8 @@ use crate::bail;
 use crate::chain::{Chain, Track, mode_models, remove_track_terms};
 use crate::design::EstimatorDesign;
 use crate::error::{Result, ResultExt as _};
+use crate::input::MAX_SPEED_MPS;
 use crate::input::check_speed;
-use crate::input::{MAX_SPEED_MPS, magnitude_limit};
 use crate::io::ColumnReader;
 use crate::schema::estimates_header;
 use crate::schema::{adhesion_header, format_adhesion_row};
@@ -112,7 +112,6 @@ pub fn estimate_csv(
     design: impl FnOnce(f64, bool) -> Result<EstimatorDesign>,
 ) -> Result<EstimateSummary> {
     reader.set_empty_as_nan(true);
-    let sensor_names = sensor_column_names();
     let wanted = estimate_input_columns();
     let name = reader.name().to_string();
 
@@ -210,8 +209,7 @@ pub fn estimate_csv(
     let mut prev_t = t0 - dt;
     let tol = (1e-6 * dt).max(1e-9);
     let mut sensors = [0.0; 14];
-    let limits: [(f64, &str); 14] =
-        std::array::from_fn(|k| magnitude_limit(&sensor_names[k]).unwrap_or((f64::INFINITY, "")));
+    let check = crate::input::SensorCheck::default();
     let settle_from = t0 + opts.settle_s;
     let emit = |t: f64,
                 passv: &[f64],
@@ -239,22 +237,7 @@ pub fn estimate_csv(
         }
         prev_t = t;
         sensors.copy_from_slice(&vals[1..15]);
-        for (k, v) in sensors.iter().enumerate() {
-            if v.is_infinite() {
-                bail!(
-                    "{name}: line {line}, column '{}': infinite value",
-                    sensor_names[k]
-                );
-            }
-            if v.abs() > limits[k].0 {
-                bail!(
-                    "{name}: line {line}, column '{}': {v} is beyond ±{} ({})",
-                    sensor_names[k],
-                    limits[k].0,
-                    limits[k].1
-                );
-            }
-        }
+        check.check(&format_args!("{name}: line {line}"), &sensors)?;
         if let Some(i) = speed_pos
             && passv[i].abs() > MAX_SPEED_MPS
         {

@@ -147,6 +147,16 @@ impl ChainSetup {
         scenario: &Scenario,
         rows: Option<&mut dyn Write>,
     ) -> Result<Outcome> {
+        self.run_with(sim, scenario, rows, None)
+    }
+
+    fn run_with(
+        &self,
+        sim: &Simulation<'_>,
+        scenario: &Scenario,
+        rows: Option<&mut dyn Write>,
+        observer: Option<&mut dyn Observer>,
+    ) -> Result<Outcome> {
         let scenario_names = &scenario.adhesion.names;
         let dt = 1.0 / scenario.sample_rate_hz;
         let mut chain = Chain::classifying(
@@ -172,9 +182,26 @@ impl ChainSetup {
                 let mut writer = AdhesionWriter::new(w, &self.calibration.classes, scenario_names)?;
                 run_scenario(sim, &mut chain, self.feed, &mut [&mut writer, &mut scorer])?
             }
-            None => run_scenario(sim, &mut chain, self.feed, &mut [&mut scorer])?,
+            None => match observer {
+                Some(o) => run_scenario(sim, &mut chain, self.feed, &mut [o, &mut scorer])?,
+                None => run_scenario(sim, &mut chain, self.feed, &mut [&mut scorer])?,
+            },
         };
         Ok(scorer.finish(summary))
+    }
+
+    /// As [`ChainSetup::run`], with `observer` also seeing every sample (before the
+    /// scorer), e.g. [`crate::batch::ChainRecorder`] keeping the per-sample output.
+    ///
+    /// # Errors
+    /// As [`ChainSetup::run`]; the observer's.
+    pub fn run_observed(
+        &self,
+        sim: &Simulation<'_>,
+        scenario: &Scenario,
+        observer: &mut dyn Observer,
+    ) -> Result<Outcome> {
+        self.run_with(sim, scenario, None, Some(observer))
     }
 }
 
