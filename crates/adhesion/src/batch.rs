@@ -345,3 +345,161 @@ impl Observer for ChainRecorder {
         Ok(())
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::io::ColumnReader;
+    use std::sync::Arc;
+
+    fn short_sim() -> crate::io::ResolvedScenario {
+        let mut f = vehicle_dynamics::ScenarioFile {
+            duration_s: 4.0,
+            ..Default::default()
+        };
+        f.adhesion.step_at_s = Some(1.5);
+        f.adhesion.step_to = Some("low".into());
+        crate::io::resolve_scenario(f).unwrap()
+    }
+
+    /// The CSV text of `simulate_csv` parsed back, as columns of text cells.
+    fn csv_columns(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let mut cols = vec![Vec::new(); header.len()];
+        for l in lines {
+            for (c, v) in cols.iter_mut().zip(l.split(',')) {
+                c.push(v.to_string());
+            }
+        }
+        (header, cols)
+    }
+
+    fn same(table: &Table, header: &[String], cols: &[Vec<String>]) {
+        assert_eq!(table.header, header);
+        for (k, col) in table.columns.iter().enumerate() {
+            match col {
+                Column::Numbers(v) => {
+                    let parsed: Vec<f64> = cols[k].iter().map(|s| s.parse().unwrap()).collect();
+                    assert_eq!(v.len(), parsed.len(), "{}", header[k]);
+                    for (a, b) in v.iter().zip(&parsed) {
+                        assert!(a == b || (a.is_nan() && b.is_nan()), "{}", header[k]);
+                    }
+                }
+                Column::Names(ix) => {
+                    let names: Vec<&str> = ix
+                        .iter()
+                        .map(|&i| table.names[i as usize].as_str())
+                        .collect();
+                    assert_eq!(names, cols[k], "{}", header[k]);
+                }
+            }
+        }
+    }
+
+    /// The in-memory columns are the CSV's, value for value (shortest round-trip text
+    /// parses back to the same f64), names included.
+    #[test]
+    fn simulation_columns_equal_the_simulate_csv() {
+        let r = short_sim();
+        let sim = Simulation::new(&r.scenario).unwrap();
+        let names = &r.scenario.adhesion.names;
+        let (table, _) = simulate(&sim, names).unwrap();
+        let mut text = Vec::new();
+        crate::stream::simulate_csv(&sim, names, &mut text, "mem").unwrap();
+        let (header, cols) = csv_columns(std::str::from_utf8(&text).unwrap());
+        same(&table, &header, &cols);
+        assert!(table.rows() > 700);
+    }
+
+    /// Classifying the columns gives the rows `classify_csv` writes for the same data
+    /// (conditions by name: a wrong class index would show here).
+    #[test]
+    fn classifying_columns_equals_classify_csv() {
+        let r = short_sim();
+        let sim = Simulation::new(&r.scenario).unwrap();
+        let (table, _) = simulate(&sim, &r.scenario.adhesion.names).unwrap();
+        let mut text = Vec::new();
+        crate::stream::simulate_csv(&sim, &r.scenario.adhesion.names, &mut text, "mem").unwrap();
+        let col = |n: &str| table.numbers(n).unwrap();
+        let names = vehicle_dynamics::sensor_column_names();
+        let input = SensorColumns {
+            time_s: col("time_s"),
+            sensors: std::array::from_fn(|k| col(&names[k])),
+            speed_mps: Some(col("speed_mps")),
+        };
+        let cal = Arc::new(crate::io::load_calibration(None).unwrap());
+        let dt = input.check().unwrap();
+        let design = crate::design::EstimatorOptions::default()
+            .design(true, dt)
+            .unwrap();
+        let vehicle = vehicle_dynamics::Vehicle::mk3();
+        let modes = Some(crate::chain::mode_models(&cal.classes, &vehicle, dt).unwrap());
+        let mut chain = Chain::classifying(design.filter(), cal.clone(), dt, false, modes).unwrap();
+        let got = classify(&mut chain, &input, Some(col("distance_m"))).unwrap();
+
+        let reader = ColumnReader::from_reader(
+            Box::new(std::io::Cursor::new(text)),
+            "mem".into(),
+            &["time_s", "speed_mps"],
+        )
+        .unwrap();
+        let opts = crate::stream::ClassifyOptions {
+            calibration: cal,
+            vehicle,
+            imm: true,
+            track: None,
+            track_from_input: false,
+            geometry: None,
+            estimator_options_given: false,
+            summary_settle_s: 0.0,
+        };
+        let mut out = Vec::new();
+        crate::stream::classify_csv(reader, &mut out, &opts, |dt, _| {
+            crate::design::EstimatorOptions::default().design(true, dt)
+        })
+        .unwrap();
+        let (header, cols) = csv_columns(std::str::from_utf8(&out).unwrap());
+        same(&got.table, &header, &cols);
+        let k = header.iter().position(|h| h == "condition").unwrap();
+        assert!(cols[k].iter().any(|c| c != "dry"), "the step is detected");
+    }
+
+    #[test]
+    fn bad_columns_are_named() {
+        let t = [0.0, 0.005, 0.0101, 0.015];
+        let z = [0.0; 4];
+        let short = [0.0; 3];
+        let mut input = SensorColumns {
+            time_s: &t,
+            sensors: [&z; 14],
+            speed_mps: None,
+        };
+        let e = input.check().unwrap_err().to_string();
+        assert!(e.contains("row 2") && e.contains("non-uniform"), "{e}");
+        input.sensors[3] = &short;
+        let e = input.check().unwrap_err().to_string();
+        assert!(
+            e.contains("ws4_acc_lat_mps2") && e.contains("3 rows"),
+            "{e}"
+        );
+        let check = SensorCheck::default();
+        let mut row = [0.0; 14];
+        row[5] = 100.0;
+        let e = check_sample(&check, 9, &row, 30.0).unwrap_err().to_string();
+        assert!(
+            e.contains("row 9, column 'ws2_yaw_rate_radps'") && e.contains("35"),
+            "{e}"
+        );
+        let e = check_sample(&check, 1, &[0.0; 14], 130.0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("speed_mps") && e.contains("km/h"), "{e}");
+    }
+}
