@@ -931,6 +931,9 @@ fn creep_curve<'py>(
     frame(py, d, as_frame)
 }
 
+/// Two NumPy arrays (a signal method's result).
+type ArrayPair<'py, B> = (Bound<'py, PyArray1<f64>>, Bound<'py, B>);
+
 fn postproc_err(e: postproc::PostprocError) -> PyErr {
     to_py(adhesion::Error::from(e))
 }
@@ -945,7 +948,7 @@ fn psd<'py>(
     sample_interval_s: f64,
     segment_s: Option<f64>,
     overlap_fraction: Option<f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<ArrayPair<'py, PyArray1<f64>>> {
     let mut params = postproc::psd::WelchParams::default();
     if let Some(s) = segment_s {
         params.segment_s = s;
@@ -978,7 +981,7 @@ fn cwt<'py>(
     count: Option<usize>,
     min_frequency_hz: Option<f64>,
     max_frequency_hz: Option<f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<ArrayPair<'py, PyArray2<f64>>> {
     use postproc::cwt::{CwtParams, CwtPlan, ScaleSet};
     let mut params = CwtParams::default();
     if let ScaleSet::Geometric {
@@ -1026,7 +1029,7 @@ fn ar_eigenvalues<'py>(
     order: Option<usize>,
     window_s: Option<f64>,
     average_s: Option<f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<ArrayPair<'py, PyArray1<f64>>> {
     use postproc::ar::{ArIdentifier, ArParams};
     let mut params = ArParams::default();
     if let Some(o) = order {

@@ -467,8 +467,40 @@ mod tests {
         .unwrap();
         let (header, cols) = csv_columns(std::str::from_utf8(&out).unwrap());
         same(&got.table, &header, &cols);
-        let k = header.iter().position(|h| h == "condition").unwrap();
-        assert!(cols[k].iter().any(|c| c != "dry"), "the step is detected");
+    }
+
+    /// The condition column names the class of each sample, whatever order the classes
+    /// first appear in (a short run above stays `dry` while the classifier settles).
+    #[test]
+    fn the_condition_column_names_each_samples_class() {
+        let classes: Vec<String> = ["dry", "wet", "low", "very-low"].map(String::from).into();
+        let mut t = ClassificationTable::new(&classes);
+        for (k, c) in [2, 0, 3, 2, 1].into_iter().enumerate() {
+            let cl = Classification {
+                condition: c,
+                confidence: 0.5,
+                crisp: c as f64,
+                indicators: Default::default(),
+                coordinates: [f64::NAN; fusion::classifier::N_METHODS],
+                settled: true,
+                mode_probabilities: vec![0.25; 4],
+            };
+            t.push(k as f64 * 0.005, 0.0, 30.0, &cl);
+        }
+        let k = t
+            .table
+            .header
+            .iter()
+            .position(|h| h == "condition")
+            .unwrap();
+        let Column::Names(ix) = &t.table.columns[k] else {
+            panic!("condition is a names column")
+        };
+        let names: Vec<&str> = ix
+            .iter()
+            .map(|&i| t.table.names[i as usize].as_str())
+            .collect();
+        assert_eq!(names, ["low", "dry", "very-low", "low", "wet"]);
     }
 
     #[test]
