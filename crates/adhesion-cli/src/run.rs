@@ -21,7 +21,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
 use std::io::Write as _;
-use vehicle_dynamics::{ScenarioFile, Simulation};
+use vehicle_dynamics::Simulation;
 
 /// Arguments of `run`: every `simulate` option, plus estimation, classification and
 /// scoring options.
@@ -48,13 +48,13 @@ pub struct RunArgs {
     #[arg(long)]
     pub track: bool,
     /// Settling time excluded from the estimator's R² [s].
-    #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    #[arg(long, default_value_t = adhesion::scores::DEFAULT_R2_SETTLE_S, value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub score_settle: f64,
     /// Settling time excluded from the classification scores [s].
-    #[arg(long, default_value = "10", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
+    #[arg(long, default_value_t = EvaluateParams::default().settle_s, value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub evaluate_settle: f64,
     /// A classification must hold this long to count as a detection or a false alarm [s].
-    #[arg(long, default_value = "1", value_parser = crate::args::float_in(0.0, 60.0, "s"))]
+    #[arg(long, default_value_t = EvaluateParams::default().min_alarm_s, value_parser = crate::args::float_in(0.0, 60.0, "s"))]
     pub min_alarm: f64,
     /// Write the per-channel estimator scores to this CSV (channel, r2, rms_true, rms_error).
     #[arg(long)]
@@ -64,21 +64,15 @@ pub struct RunArgs {
     pub classification_scores: Option<std::path::PathBuf>,
 }
 
-/// Whether the user gave any adhesion flag (it replaces the main job's adhesion layout).
-fn adhesion_given(a: &SimulateArgs) -> bool {
-    a.condition.is_some()
-        || a.step_at.is_some()
-        || !a.patches.is_empty()
-        || a.conditions_file.is_some()
-}
-
 /// Runs the command.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let mut main_job = adhesion::scenarios::main_job()?;
+    // The main job, its adhesion layout replaced when an adhesion flag is given (one
+    // definition with the Python `run_chain`: `ScenarioOptions::run_base`).
+    let options = crate::scenario_args::options(&args.scenario)?;
+    let main_job = options.run_base()?;
     let label = if args.scenario.scenario.is_some() {
         "the given scenario"
-    } else if adhesion_given(&args.scenario) {
-        main_job.adhesion = ScenarioFile::default().adhesion;
+    } else if options.sets_adhesion() {
         "the main job with the adhesion of the flags"
     } else {
         "the built-in main job"

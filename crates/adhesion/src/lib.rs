@@ -10,6 +10,7 @@
 //! | [`align`] | odometry alignment of passes by cross-correlating a track-fixed signal (offset and scale) |
 //! | [`map`] | the route map: passes' classifications fused per distance bin, aging, low-adhesion stretches |
 //! | [`analysis`] | the signal methods (PSD, wavelet, regressor, traction, compare, PCA) on CSV columns |
+//! | [`batch`] | the chain on columns in memory (the Python package's entry points) |
 //! | [`chain`] | the one per-sample [`Chain`] and the driver [`run_scenario`] with its [`Observer`]s |
 //! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
 //! | [`creep`] | creep curves of adhesion conditions |
@@ -37,6 +38,7 @@
 
 pub mod align;
 pub mod analysis;
+pub mod batch;
 pub mod chain;
 pub mod compare;
 pub mod creep;
