@@ -2,13 +2,16 @@
 # LAPACK cross-check of the estimator's CARE solver (cargo feature `lapack`).
 #
 # Installs Debian's libopenblas-dev if it is missing (runs `apt-get update` only when the
-# install fails without it), then runs `cargo test -p estimator --features lapack --test
-# lapack_crosscheck` (the only test the feature gates; the rest ran without it).
+# install fails without it), then runs `cargo test --workspace --features estimator/lapack
+# --test lapack_crosscheck` (the only test the feature gates; the rest ran without it).
+# `--workspace` keeps the feature resolution of `cargo test --workspace`, so the
+# dependencies already built are reused (with `-p estimator` they were resolved anew and
+# rebuilt: 187 s of a 788 s CI run, against about 50 s now).
 # If the library cannot be installed, prints "LAPACK cross-check SKIPPED: <reason>" and
 # exits 0. Test failures exit non-zero.
 #
-# Usage: tools/lapack-crosscheck.sh   (CARGO_TARGET_DIR is honoured; default
-#        /work/target-estimator-lapack outside CI, cargo's default in CI)
+# Usage: tools/lapack-crosscheck.sh   (in the workspace's target directory, or
+#        CARGO_TARGET_DIR)
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
@@ -40,9 +43,5 @@ if ! have_openblas; then
     have_openblas || skip "libopenblas-dev still not installed after apt-get"
 fi
 
-if [ -z "${CARGO_TARGET_DIR:-}" ] && [ -z "${CI:-}" ]; then
-    export CARGO_TARGET_DIR=/work/target-estimator-lapack
-fi
-
-echo "Running LAPACK cross-check: cargo test -p estimator --features lapack --test lapack_crosscheck"
-exec cargo test -p estimator --features lapack --test lapack_crosscheck
+echo "Running LAPACK cross-check: cargo test --workspace --features estimator/lapack --test lapack_crosscheck"
+exec cargo test --workspace --features estimator/lapack --test lapack_crosscheck

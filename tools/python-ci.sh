@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The Python package's CI step (.ci/run, after `cargo test --workspace`): lint the
-# bindings, build the wheel in a fresh venv with pip's own maturin, run the pytest suite
-# (results against the CLI to 1e-12, bad input, streaming = batch) and the quickstart.
+# The Python package's CI step (.ci/run, after `cargo test --workspace`; .ci/run's clippy
+# step lints the bindings with `--features adhesion-py/python`): build the wheel in a
+# fresh venv with pip's own maturin, run the pytest suite (results against the CLI to
+# 1e-12, bad input, streaming = batch) and the quickstart.
 # The wheel is built with the dev profile (the workspace's: dependencies at opt-level 3)
 # and the tests compare against the dev-profile CLI that `cargo test` already built, so
 # the step reuses the test build's artefacts; floating-point results do not depend on the
@@ -15,8 +16,6 @@ trap 'rm -rf "$venv"' EXIT
 "$py" -m venv "$venv"
 "$venv/bin/pip" install -q --disable-pip-version-check maturin numpy pandas pytest
 export PYO3_PYTHON="$venv/bin/python"
-echo "-- cargo clippy -p adhesion-py --features python --all-targets -- -D warnings"
-cargo clippy -q -p adhesion-py --features python --all-targets -- -D warnings
 echo "-- maturin build --profile dev (crates/adhesion-py)"
 "$venv/bin/maturin" build -q --profile dev -m crates/adhesion-py/Cargo.toml -o "$venv/dist"
 "$venv/bin/pip" install -q --disable-pip-version-check "$venv"/dist/adhesion-*.whl
