@@ -36,9 +36,7 @@ for c, run in runs.items():
 est = adhesion.Estimator(vehicle, lag_s=0.3).run(runs["dry"])
 truth = runs["dry"]["ws1_force_lat_true_n"]
 settled = runs["dry"]["time_s"] >= 2.0
-r2 = 1.0 - np.sum((est["ws1_force_lat_est_n"] - truth)[settled] ** 2) / np.sum(
-    (truth[settled] - truth[settled].mean()) ** 2
-)
+r2 = adhesion.r_squared(truth[settled], est["ws1_force_lat_est_n"][settled])
 print(f"estimated ws1 lateral force on dry rail (0.3 s smoother): R² = {r2:.3f}")
 
 try:

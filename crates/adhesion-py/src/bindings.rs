@@ -1079,6 +1079,26 @@ fn sprague_geers<'py>(
     Ok(d)
 }
 
+/// Whole-record coefficient of determination R² of `computed` against `measured` (the
+/// toolkit's one R², `postproc::metrics::r_squared`; dimensionless, ≤ 1). A constant
+/// `measured` raises `ValueError` (R² undefined).
+#[pyfunction]
+fn r_squared<'py>(
+    py: Python<'py>,
+    measured: &Bound<'py, PyAny>,
+    computed: &Bound<'py, PyAny>,
+) -> PyResult<f64> {
+    let m = f64_array(py, measured, "measured")?;
+    let c = f64_array(py, computed, "computed")?;
+    let (ms, cs) = (
+        m.as_slice()
+            .map_err(|e| invalid(format!("measured: {e}")))?,
+        c.as_slice()
+            .map_err(|e| invalid(format!("computed: {e}")))?,
+    );
+    postproc::metrics::r_squared(ms, cs).map_err(postproc_err)
+}
+
 /// The column names of the sensor CSV the estimator reads (in order).
 #[pyfunction]
 fn sensor_columns() -> Vec<String> {
@@ -1098,6 +1118,7 @@ fn _adhesion(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cwt, m)?)?;
     m.add_function(wrap_pyfunction!(ar_eigenvalues, m)?)?;
     m.add_function(wrap_pyfunction!(sprague_geers, m)?)?;
+    m.add_function(wrap_pyfunction!(r_squared, m)?)?;
     m.add_function(wrap_pyfunction!(sensor_columns, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -194,5 +194,9 @@ def ar_eigenvalues(
 def sprague_geers(measured: _Array, computed: _Array) -> Dict[str, float]:
     """Sprague & Geers magnitude, phase and comprehensive error (dimensionless)."""
 
+def r_squared(measured: _Array, computed: _Array) -> float:
+    """Whole-record R² of ``computed`` against ``measured`` (dimensionless, at most 1);
+    ``ValueError`` when ``measured`` is constant (R² undefined)."""
+
 def sensor_columns() -> List[str]:
     """The 14 sensor column names, in the order ``step`` takes them."""

@@ -205,6 +205,14 @@ def test_signal_methods():
     assert 2.0 < peak < 4.5
     sg = adhesion.sprague_geers(x, 1.2 * x)
     assert abs(sg["magnitude"] - 0.2) < 1e-12 and abs(sg["phase"]) < 1e-6
+    # R² closed form: computed = measured + e with e orthogonal to the centred measured
+    # signal gives 1 - |e|²/|m - mean|²; a constant measured signal has no R².
+    m = np.array([1.0, 2.0, 3.0, 4.0])
+    e = np.array([0.5, -0.5, -0.5, 0.5])
+    assert abs(adhesion.r_squared(m, m + e) - (1.0 - 1.0 / 5.0)) < 1e-15
+    assert adhesion.r_squared(x, x) == 1.0
+    with pytest.raises(ValueError, match="variance"):
+        adhesion.r_squared(np.ones(10), np.arange(10.0))
     # A first-order decay y[k+1] = a y[k] + noise: eigenvalue ln(a)/dt.
     rng = np.random.default_rng(1)
     a = math.exp(-2.0 * dt)
