@@ -33,8 +33,36 @@ mod sweep;
 use clap::Parser;
 use std::process::ExitCode;
 
+/// On SIGINT (Ctrl-C) or SIGTERM: remove the temporary files of the outputs being written,
+/// so that nothing half-written is left and an earlier file of the same name stays as it
+/// was (`adhesion::io::remove_temporary_files`), then exit with 128 + the signal number, as
+/// a shell reports a process ended by that signal. A sweep's summary, flushed row by row by
+/// design, keeps the rows of the cases that finished (`--resume` goes on from them).
+fn clean_up_on_signal() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let mut signals = match signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!(
+                "warning: cannot handle SIGINT/SIGTERM ({e}): an interrupt may leave a temporary .NAME.tmp-PID file"
+            );
+            return;
+        }
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            let removed = adhesion::io::remove_temporary_files();
+            eprintln!(
+                "interrupted (signal {sig}): {removed} unfinished output file(s) removed; earlier files of those names are unchanged"
+            );
+            std::process::exit(128 + sig);
+        }
+    });
+}
+
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
+    clean_up_on_signal();
     let result = match cli.command {
         args::Command::CreepCurve(a) => creep_curve::run(&a),
         args::Command::Simulate(a) => simulate::run(&a),

@@ -14,7 +14,7 @@
 mod output;
 mod reader;
 
-pub use output::{Output, OutputTarget};
+pub use output::{Output, OutputTarget, remove_temporary_files};
 pub use reader::{
     ColumnReader, Columns, MAX_LINE_BYTES, open_source, read_track_geometry, read_track_profile,
 };

@@ -1,5 +1,5 @@
 //! The integration tests of `adhesion-cli` in one test binary (issue #17: one link instead of
-//! 14, and the tests of every file share the test harness's threads). Each file is a
+//! 15, and the tests of every file share the test harness's threads). Each file is a
 //! module: `cargo test -p adhesion-cli --test integration <file>::` runs one file's tests.
 
 mod analyze;
@@ -14,5 +14,6 @@ mod map;
 mod pipeline;
 mod readme;
 mod run;
+mod signals;
 mod simulate;
 mod sweep;

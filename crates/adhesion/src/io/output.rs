@@ -9,12 +9,55 @@
 //! `/dev/full`, a named pipe) is written directly: renaming over it would replace the
 //! device node. A symbolic link is followed, so the file it points to is replaced. Every
 //! write error (disk full, permission, a closed pipe) names the destination.
+//!
+//! A process that is killed by a signal runs no destructors, so every temporary file that
+//! is open is also listed in a process-wide registry: a binary's signal handler calls
+//! [`remove_temporary_files`] before it exits (`adhesion-cli` does, on SIGINT and
+//! SIGTERM). The library installs no handler itself. The registry's lock is held across a
+//! commit's rename, so an interrupt either finds the temporary file (and removes it: the
+//! earlier file stays) or finds it already renamed (the new file is complete).
 
 use crate::bail;
 use crate::error::{Result, ResultExt as _};
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+/// The temporary files of the [`Output`]s that are open (not committed, not dropped).
+static LIVE_TEMPORARIES: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The registry, also after a thread panicked while holding it (a list of paths cannot be
+/// left inconsistent by a panic between two statements).
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE_TEMPORARIES
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+fn unregister(registry: &mut Vec<PathBuf>, temp: &Path) {
+    if let Some(i) = registry.iter().position(|p| p == temp) {
+        registry.swap_remove(i);
+    }
+}
+
+/// Removes the temporary file of every [`Output`] still open, for a signal handler that is
+/// about to end the process (destructors do not run then). Returns how many were removed.
+/// The registry stays locked until the process exits, so no output commits afterwards:
+/// call it only right before exiting.
+pub fn remove_temporary_files() -> usize {
+    let registry = live();
+    let mut removed = 0;
+    for p in registry.iter() {
+        if std::fs::remove_file(p).is_ok() {
+            removed += 1;
+        }
+    }
+    // Keep the lock: a commit racing with the exit must not rename a file whose temporary
+    // has just been removed, nor create a new one.
+    std::mem::forget(registry);
+    removed
+}
 
 /// An output destination: `-` for standard output, anything else is a file path.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -96,9 +139,16 @@ impl Output {
                         dir.display()
                     );
                 }
-                let file = File::create(&temp).with_context(|| {
-                    format!("cannot write {describe} (creating {})", temp.display())
-                })?;
+                let file = {
+                    // Registered while the file is created, so that no interrupt falls
+                    // between the two.
+                    let mut registry = live();
+                    let file = File::create(&temp).with_context(|| {
+                        format!("cannot write {describe} (creating {})", temp.display())
+                    })?;
+                    registry.push(temp.clone());
+                    file
+                };
                 let sync = file.try_clone().ok();
                 Ok(Self {
                     inner: Some(BufWriter::new(Box::new(file))),
@@ -127,11 +177,15 @@ impl Output {
             f.sync_all()
                 .with_context(|| format!("cannot write {describe} (sync)"))?;
         }
-        if let (Some(temp), Some(target)) = (self.temp.take(), target)
-            && let Err(e) = std::fs::rename(&temp, &target)
-        {
-            let _ = std::fs::remove_file(&temp);
-            return Err(e).with_context(|| format!("cannot write {describe}"));
+        if let (Some(temp), Some(target)) = (self.temp.take(), target) {
+            let mut registry = live();
+            let renamed = std::fs::rename(&temp, &target);
+            if renamed.is_err() {
+                let _ = std::fs::remove_file(&temp);
+            }
+            unregister(&mut registry, &temp);
+            drop(registry);
+            renamed.with_context(|| format!("cannot write {describe}"))?;
         }
         Ok(())
     }
@@ -163,7 +217,9 @@ impl Drop for Output {
     fn drop(&mut self) {
         self.inner.take();
         if let Some(temp) = self.temp.take() {
-            let _ = std::fs::remove_file(temp);
+            let mut registry = live();
+            let _ = std::fs::remove_file(&temp);
+            unregister(&mut registry, &temp);
         }
     }
 }
@@ -174,4 +230,33 @@ fn temp_path(path: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".to_string());
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn listed(p: &Path) -> bool {
+        live().iter().any(|q| q == p)
+    }
+
+    /// An open output's temporary file is in the registry (for the signal handler) until it
+    /// is committed or dropped. Other tests of this binary open outputs concurrently, so
+    /// only this test's own paths are looked at.
+    #[test]
+    fn open_outputs_are_registered_until_committed_or_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        let b = dir.path().join("b.csv");
+        let mut out_a = Output::open(&OutputTarget::File(a.clone())).unwrap();
+        let out_b = Output::open(&OutputTarget::File(b.clone())).unwrap();
+        let (ta, tb) = (temp_path(&a), temp_path(&b));
+        assert!(listed(&ta) && listed(&tb));
+        writeln!(out_a, "x").unwrap();
+        out_a.commit().unwrap();
+        assert!(!listed(&ta) && listed(&tb));
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "x\n");
+        drop(out_b);
+        assert!(!listed(&tb) && !tb.exists() && !b.exists());
+    }
 }
