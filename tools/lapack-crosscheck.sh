@@ -2,11 +2,14 @@
 # LAPACK cross-check of the estimator's CARE solver (cargo feature `lapack`).
 #
 # Installs Debian's libopenblas-dev if it is missing (runs `apt-get update` only when the
-# install fails without it), then runs `cargo test --workspace --features estimator/lapack
-# --test lapack_crosscheck` (the only test the feature gates; the rest ran without it).
+# install fails without it), then runs `cargo test --workspace --features
+# lapack-crosscheck/lapack --test crosscheck` (crate tools/lapack-crosscheck: the estimator's
+# CARE solver against LAPACK's eigenvector method; the rest ran without the feature).
 # `--workspace` keeps the feature resolution of `cargo test --workspace`, so the
 # dependencies already built are reused (with `-p estimator` they were resolved anew and
-# rebuilt: 187 s of a 788 s CI run, against about 50 s now).
+# rebuilt: 187 s of a 788 s CI run), and the crate links the system OpenBLAS itself
+# (openblas-src, through ndarray-linalg, compiled a download client with rustls/aws-lc:
+# ~90 s).
 # If the library cannot be installed, prints "LAPACK cross-check SKIPPED: <reason>" and
 # exits 0. Test failures exit non-zero.
 #
@@ -43,5 +46,8 @@ if ! have_openblas; then
     have_openblas || skip "libopenblas-dev still not installed after apt-get"
 fi
 
-echo "Running LAPACK cross-check: cargo test --workspace --features estimator/lapack --test lapack_crosscheck"
-exec cargo test --workspace --features estimator/lapack --test lapack_crosscheck
+# The FFI code is compiled only with the feature: lint it here (the same features as
+# .ci/run's clippy step plus this one, so only this crate is checked again).
+cargo clippy -q --workspace --all-targets --features adhesion-py/python,lapack-crosscheck/lapack -- -D warnings
+echo "Running LAPACK cross-check: cargo test --workspace --features lapack-crosscheck/lapack --test crosscheck"
+exec cargo test --workspace --features lapack-crosscheck/lapack --test crosscheck

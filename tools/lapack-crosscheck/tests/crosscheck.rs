@@ -1,7 +1,7 @@
-//! Cross-check of the sign-function CARE solver against an independent algorithm through
-//! LAPACK: the eigenvector method (Laub 1979 / MacFarlane 1963). The stable invariant
-//! subspace of the Hamiltonian is spanned by the eigenvectors `[U₁; U₂]` of its n
-//! eigenvalues with negative real part (LAPACK `dgeev` via `ndarray-linalg`), and
+//! Cross-check of the estimator's sign-function CARE solver against an independent
+//! algorithm through LAPACK: the eigenvector method (Laub 1979 / MacFarlane 1963). The
+//! stable invariant subspace of the Hamiltonian is spanned by the eigenvectors `[U₁; U₂]`
+//! of its n eigenvalues with negative real part (LAPACK `dgeev`, [`eig_general`]), and
 //! `X = U₂ U₁⁻¹`.
 //!
 //! Only built with `--features lapack` (needs libopenblas-dev; see
@@ -9,18 +9,18 @@
 #![cfg(feature = "lapack")]
 #![allow(clippy::unwrap_used)]
 
+#[path = "../../../crates/estimator/tests/common/mod.rs"]
 mod common;
 
 #[allow(dead_code)]
 mod reference {
-    include!("../../../tools/reference/riccati/reference_values.rs");
+    include!("../../reference/riccati/reference_values.rs");
 }
 
 use common::{dmd, mat, random_problem, rel_err};
 use estimator::{CareOptions, CareProblem, solve_care};
-use nalgebra::DMatrix;
-use ndarray::Array2;
-use ndarray_linalg::{Eig, Inverse, c64};
+use lapack_crosscheck::eig_general;
+use nalgebra::{Complex, DMatrix};
 
 /// Eigenvector method through LAPACK.
 fn care_eigenvector(
@@ -31,18 +31,18 @@ fn care_eigenvector(
 ) -> DMatrix<f64> {
     let n = a.nrows();
     let g = b * r.clone().try_inverse().unwrap() * b.transpose();
-    let h = Array2::from_shape_fn((2 * n, 2 * n), |(i, j)| match (i < n, j < n) {
+    let h = DMatrix::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
         (true, true) => a[(i, j)],
         (true, false) => -g[(i, j - n)],
         (false, true) => -q[(i - n, j)],
         (false, false) => -a[(j - n, i - n)],
     });
-    let (vals, vecs) = h.eig().unwrap();
+    let (vals, vecs) = eig_general(&h).unwrap();
     let stable: Vec<usize> = (0..2 * n).filter(|&k| vals[k].re < 0.0).collect();
     assert_eq!(stable.len(), n, "Hamiltonian must split n/n");
-    let u1 = Array2::from_shape_fn((n, n), |(i, k)| vecs[(i, stable[k])]);
-    let u2 = Array2::from_shape_fn((n, n), |(i, k)| vecs[(n + i, stable[k])]);
-    let x: Array2<c64> = u2.dot(&u1.inv().unwrap());
+    let u1 = DMatrix::from_fn(n, n, |i, k| vecs[(i, stable[k])]);
+    let u2 = DMatrix::from_fn(n, n, |i, k| vecs[(n + i, stable[k])]);
+    let x: DMatrix<Complex<f64>> = u2 * u1.try_inverse().unwrap();
     let max_im = x.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
     let max_re = x.iter().map(|z| z.re.abs()).fold(0.0, f64::max);
     // Conjugate eigenvector pairs make X real up to rounding amplified by cond(U₁).
@@ -103,4 +103,27 @@ fn mixed_scale_reference_matches_lapack_in_scaled_units() {
     let e = rel_err(&dmd(d, &sign.x), &eig);
     // As above (4e-14 observed).
     assert!(e < 1e-10, "relative difference {e}");
+}
+
+/// The wrapper itself on a closed form: a rotation-like 2×2 block with eigenvalues
+/// −1 ± 2i and a real eigenvalue 3.
+#[test]
+fn dgeev_wrapper_unpacks_a_complex_pair() {
+    let a = DMatrix::from_row_slice(3, 3, &[-1.0, -2.0, 0.0, 2.0, -1.0, 0.0, 0.0, 0.0, 3.0]);
+    let (vals, vecs) = eig_general(&a).unwrap();
+    let ac = a.map(|v| Complex::new(v, 0.0));
+    let mut got: Vec<(f64, f64)> = vals.iter().map(|z| (z.re, z.im)).collect();
+    got.sort_by(|p, q| p.partial_cmp(q).unwrap());
+    let want = [(-1.0, -2.0), (-1.0, 2.0), (3.0, 0.0)];
+    for (g, w) in got.iter().zip(want) {
+        assert!(
+            (g.0 - w.0).abs() < 1e-14 && (g.1 - w.1).abs() < 1e-14,
+            "{got:?}"
+        );
+    }
+    for (k, &lambda) in vals.iter().enumerate() {
+        let v = vecs.column(k);
+        let res = (&ac * v - v * lambda).norm();
+        assert!(res < 1e-14, "column {k}: residual {res}");
+    }
 }
