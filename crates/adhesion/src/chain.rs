@@ -17,9 +17,11 @@
 use crate::design::CreepForceFilter;
 use crate::error::{Result, ResultExt as _};
 use estimator::Estimate;
+use estimator::SensorLayout;
 use fusion::indicators::{IndicatorBank, IndicatorParams, Indicators};
 use fusion::{
-    Calibration, Classification, Classifier, ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig,
+    Calibration, Classification, Classifier, ModeModels, ModeOutput, ModeTracker,
+    ModeTrackerConfig, WheelsetSensors,
 };
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -32,6 +34,21 @@ use vehicle_dynamics::{Sample, Simulation, SimulationSummary, TrackProfile, Vehi
 /// A class that is not a preset condition (the tracker needs each class's creep slope);
 /// a model that cannot be built.
 pub fn mode_models(classes: &[String], vehicle: &Vehicle, dt_s: f64) -> Result<Arc<ModeModels>> {
+    mode_models_for(classes, vehicle, dt_s, &SensorLayout::all())
+}
+
+/// As [`mode_models`] for the sensors of `layout` (a subset: the models are built for
+/// the sensors present, and the bank's innovation-energy cap, 3 per sensor, follows
+/// their number).
+///
+/// # Errors
+/// As [`mode_models`]; a layout with which the models cannot be built.
+pub fn mode_models_for(
+    classes: &[String],
+    vehicle: &Vehicle,
+    dt_s: f64,
+    layout: &SensorLayout,
+) -> Result<Arc<ModeModels>> {
     let mut conditions = Vec::new();
     for c in classes {
         let p = contact_model::Preset::from_name(c).with_context(|| {
@@ -43,9 +60,22 @@ pub fn mode_models(classes: &[String], vehicle: &Vehicle, dt_s: f64) -> Result<A
     }
     let mut config = ModeTrackerConfig::with_slopes(conditions);
     config.design.sample_rate_hz = 1.0 / dt_s;
+    if *layout != SensorLayout::all() {
+        config.design.sensors = *layout;
+        // DEFAULT_ENERGY_CAP is 3·m for the 14 sensors (fusion::modes).
+        config.energy_cap = 3.0 * layout.indices().len() as f64;
+    }
     Ok(Arc::new(
         ModeModels::new(vehicle, &config).context("multiple-model tracker")?,
     ))
+}
+
+/// The classifier's view of `layout`: which wheelset accelerometers and gyros are in it.
+pub fn wheelset_sensors(layout: &SensorLayout) -> WheelsetSensors {
+    WheelsetSensors {
+        acc_lat: std::array::from_fn(|i| layout.is_enabled(i)),
+        yaw_rate: std::array::from_fn(|i| layout.is_enabled(4 + i)),
+    }
 }
 
 /// Measured track geometry (alignment) looked up at each wheelset.
@@ -119,6 +149,8 @@ pub struct Chain {
     track: bool,
     gyro_hold: [f64; 4],
     acc_hold: [f64; 4],
+    /// The sensors present; the others are read as gaps whatever the input holds.
+    layout: SensorLayout,
 }
 
 impl Chain {
@@ -135,14 +167,61 @@ impl Chain {
         track: bool,
         modes: Option<Arc<ModeModels>>,
     ) -> Result<Self> {
-        let classifier =
-            Classifier::new(calibration, dt_s, track, modes.is_some()).context("classifier")?;
-        Ok(Self::with_stage(
-            filter,
-            Stage::Classify(classifier),
+        Self::classifying_for(filter, calibration, dt_s, track, modes, SensorLayout::all())
+    }
+
+    /// As [`Chain::classifying`] for the sensors of `layout` (the filter and the mode
+    /// models must be built for it, e.g. [`mode_models_for`]): the sensors outside it are
+    /// ignored, the indicators run on the wheelset sensors present and a classifier
+    /// method whose input is gone is left out ([`Classifier::methods_left_out`]).
+    ///
+    /// # Errors
+    /// As [`Chain::classifying`].
+    pub fn classifying_for(
+        filter: CreepForceFilter,
+        calibration: Arc<Calibration>,
+        dt_s: f64,
+        track: bool,
+        modes: Option<Arc<ModeModels>>,
+        layout: SensorLayout,
+    ) -> Result<Self> {
+        let classifier = Classifier::with_sensors(
+            calibration,
+            dt_s,
             track,
-            modes,
-        ))
+            modes.is_some(),
+            wheelset_sensors(&layout),
+        )
+        .context("classifier")?;
+        let mut chain = Self::with_stage(filter, Stage::Classify(classifier), track, modes);
+        chain.layout = layout;
+        Ok(chain)
+    }
+
+    /// A sensor is gone mid-run (found faulted): the estimator and the mode tracker are
+    /// replaced by `filter` and `modes`, built for `layout` (they restart from their
+    /// initial state); the indicators keep their windows and run on the wheelset sensors
+    /// still present.
+    pub fn replace_sensors(
+        &mut self,
+        filter: CreepForceFilter,
+        modes: Option<Arc<ModeModels>>,
+        layout: SensorLayout,
+    ) {
+        self.filter = filter;
+        if self.modes.is_some() {
+            self.modes = modes.map(ModeTracker::from_models);
+        }
+        self.layout = layout;
+        let w = wheelset_sensors(&layout);
+        if let Stage::Classify(c) = &mut self.stage {
+            c.set_wheelset_sensors(w);
+        }
+    }
+
+    /// The sensors the chain reads.
+    pub fn layout(&self) -> SensorLayout {
+        self.layout
     }
 
     /// The training chain: the same estimator, hold, indicators (with `params`, those the
@@ -179,6 +258,7 @@ impl Chain {
             track,
             gyro_hold: [0.0; 4],
             acc_hold: [0.0; 4],
+            layout: SensorLayout::all(),
         }
     }
 
@@ -204,6 +284,19 @@ impl Chain {
         speed_mps: f64,
         alignment_m: Option<&[f64; 4]>,
     ) -> ChainOutput<'_> {
+        let masked;
+        let sensors = if self.layout == SensorLayout::all() {
+            sensors
+        } else {
+            let mut m = *sensors;
+            for (k, v) in m.iter_mut().enumerate() {
+                if !self.layout.is_enabled(k) {
+                    *v = f64::NAN;
+                }
+            }
+            masked = m;
+            &masked
+        };
         let estimate = self.filter.update(sensors, speed_mps);
         hold(&mut self.acc_hold, &sensors[0..4]);
         hold(&mut self.gyro_hold, &sensors[4..8]);

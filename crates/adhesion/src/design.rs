@@ -31,12 +31,41 @@ pub fn design(
     tuning: &EstimatorTuning,
     prior: PriorChoice,
 ) -> Result<EstimatorDesign> {
+    design_for(vehicle, tuning, prior, &SensorLayout::default())
+}
+
+/// As [`design`] for the sensors of `layout`. A layout with which the forces cannot be
+/// estimated (the observability check of the estimator's design model) is refused with
+/// the sensors that are missing and the estimator's reason.
+///
+/// # Errors
+/// As [`design`]; an unobservable layout.
+pub fn design_for(
+    vehicle: &Vehicle,
+    tuning: &EstimatorTuning,
+    prior: PriorChoice,
+    layout: &SensorLayout,
+) -> Result<EstimatorDesign> {
     let what = if prior.is_scheduled() {
         "scheduled estimator gains"
     } else {
         "estimator gains"
     };
-    EstimatorDesign::new(vehicle, tuning, &SensorLayout::default(), prior).context(what)
+    EstimatorDesign::new(vehicle, tuning, layout, prior).map_err(|e| {
+        let unobservable = matches!(
+            e,
+            estimator::EstimatorError::Undetectable { .. }
+                | estimator::EstimatorError::ForceUnobservable { .. }
+        );
+        if unobservable && *layout != SensorLayout::all() {
+            crate::Error::from(e).context(format!(
+                "{what}: the creep forces cannot be estimated without {}",
+                crate::sensor_map::absent_sensor_names(layout).join(", ")
+            ))
+        } else {
+            crate::Error::from(e).context(what)
+        }
+    })
 }
 
 /// The bundled tuning with sample rate `1 / dt_s`.
@@ -90,6 +119,19 @@ impl EstimatorOptions {
     /// A file that cannot be read or is invalid; a sample rate outside 10–2000 Hz; a
     /// design the estimator refuses.
     pub fn design(&self, have_speed: bool, dt_s: f64) -> Result<EstimatorDesign> {
+        self.design_for(have_speed, dt_s, &SensorLayout::all())
+    }
+
+    /// As [`EstimatorOptions::design`] for the sensors of `layout` ([`design_for`]).
+    ///
+    /// # Errors
+    /// As [`EstimatorOptions::design`]; an unobservable layout.
+    pub fn design_for(
+        &self,
+        have_speed: bool,
+        dt_s: f64,
+        layout: &SensorLayout,
+    ) -> Result<EstimatorDesign> {
         let v = crate::io::load_vehicle(self.vehicle.as_deref())?;
         let t = crate::io::load_tuning(self.tuning.as_deref(), dt_s)?;
         let requested = match (self.fixed_prior, &self.schedule) {
@@ -99,6 +141,6 @@ impl EstimatorOptions {
             (false, None) => None,
         };
         let prior = PriorChoice::resolve(requested, self.tuning.is_some(), have_speed);
-        design(&v, &t, prior)
+        design_for(&v, &t, prior, layout)
     }
 }

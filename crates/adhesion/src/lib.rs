@@ -24,6 +24,7 @@
 //! | [`train`] | calibration from training runs |
 //! | [`prior`] | the estimator's coupled force prior fitted per speed (speed schedule, tuning) |
 //! | [`schema`] | every CSV layout |
+//! | [`sensor_map`] | the user's columns, units and signs for the sensors the toolkit knows; absent sensors |
 //! | [`input`] | plausibility and uniform-time checks shared by every reader |
 //! | [`io`] | the CSV reader, atomic output, TOML loaders (the only module touching files) |
 //! | [`error`] | the one error type |
@@ -52,6 +53,7 @@ pub mod report;
 pub mod scenarios;
 pub mod schema;
 pub mod scores;
+pub mod sensor_map;
 pub mod stream;
 pub mod summary;
 pub mod sweep;

@@ -65,6 +65,25 @@ pub struct Classifier {
     samples: u64,
     settle_samples: u64,
     out: Classification,
+    left_out: Vec<(Method, &'static str)>,
+}
+
+/// Which wheelset sensors are present, per wheelset (the classifier's view of a sensor
+/// layout).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WheelsetSensors {
+    /// Lateral accelerometer of wheelset 1…4.
+    pub acc_lat: [bool; N_WHEELSETS],
+    /// Yaw-rate gyro of wheelset 1…4.
+    pub yaw_rate: [bool; N_WHEELSETS],
+}
+
+impl WheelsetSensors {
+    /// Every wheelset sensor present.
+    pub const ALL: Self = Self {
+        acc_lat: [true; N_WHEELSETS],
+        yaw_rate: [true; N_WHEELSETS],
+    };
 }
 
 impl Classifier {
@@ -79,11 +98,48 @@ impl Classifier {
         track: bool,
         imm: bool,
     ) -> Result<Self, FusionError> {
+        Self::with_sensors(cal, dt_s, track, imm, WheelsetSensors::ALL)
+    }
+
+    /// As [`Classifier::new`] for the wheelset sensors `present` (a sensor layout
+    /// without some of them): the indicator sums run over the wheelsets present
+    /// ([`IndicatorBank::set_present`]), and a method whose input is gone is left out
+    /// ([`Classifier::methods_left_out`] says which and why).
+    ///
+    /// # Errors
+    /// As [`Classifier::new`].
+    pub fn with_sensors(
+        cal: Arc<Calibration>,
+        dt_s: f64,
+        track: bool,
+        imm: bool,
+        present: WheelsetSensors,
+    ) -> Result<Self, FusionError> {
         cal.check()?;
+        let mut bank = IndicatorBank::new(&cal.indicators, dt_s)?;
+        bank.set_present(present.acc_lat, present.yaw_rate);
+        let (excitation, slip) = bank.usable();
+        let mut left_out = Vec::new();
         let used: Vec<(usize, MethodCalibration)> = cal
             .methods
             .iter()
-            .filter(|m| (track || !m.method.needs_track()) && (imm || !m.method.is_model_based()))
+            .filter(|m| {
+                let reason = if !track && m.method.needs_track() {
+                    Some("needs track data")
+                } else if !imm && m.method.is_model_based() {
+                    Some("the multiple-model tracker is not running")
+                } else if m.method == Method::Normalised && !excitation {
+                    Some("needs a wheelset yaw-rate gyro")
+                } else if m.method == Method::Slip && !slip {
+                    Some("needs a wheelset with both a lateral accelerometer and a yaw-rate gyro")
+                } else {
+                    None
+                };
+                if let Some(r) = reason {
+                    left_out.push((m.method, r));
+                }
+                reason.is_none()
+            })
             .map(|m| (m.method.index(), m.clone()))
             .collect();
         if used.iter().all(|(_, m)| m.weight == 0.0) {
@@ -96,7 +152,6 @@ impl Classifier {
         let refs: Vec<&MethodCalibration> = used.iter().map(|(_, m)| m).collect();
         let fuzzy = cal.fuzzy_system(&refs)?;
         let fuzzy_out = fuzzy.new_output();
-        let bank = IndicatorBank::new(&cal.indicators, dt_s)?;
         let k = cal.classes.len();
         let settle_samples = (cal.settle_s / dt_s).ceil() as u64;
         Ok(Self {
@@ -118,7 +173,22 @@ impl Classifier {
                 mode_probabilities: vec![f64::NAN; k],
             },
             cal,
+            left_out,
         })
+    }
+
+    /// The wheelset sensors present changed (a sensor found faulted mid-run): the
+    /// indicator sums run over those left from now on ([`IndicatorBank::set_present`]).
+    /// The methods in use stay; one whose input is now gone gives NaN, and the output
+    /// holds the non-alarming default while a used indicator is not finite.
+    pub fn set_wheelset_sensors(&mut self, present: WheelsetSensors) {
+        self.bank.set_present(present.acc_lat, present.yaw_rate);
+    }
+
+    /// The calibration's methods not used, with the reason (no track data, no tracker,
+    /// a sensor the method needs absent).
+    pub fn methods_left_out(&self) -> &[(Method, &'static str)] {
+        &self.left_out
     }
 
     /// The calibration.

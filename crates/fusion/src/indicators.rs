@@ -231,6 +231,8 @@ pub struct IndicatorBank {
     out: Indicators,
     coef: [f64; N_CHANNELS],
     row: [f64; N_CHANNELS],
+    /// Each channel's weight in its group's sum (see [`IndicatorBank::set_present`]).
+    weight: [f64; N_CHANNELS],
 }
 
 /// Channels of the history: torque, gyro, alignment, creepage, yaw angle (4 each).
@@ -314,7 +316,41 @@ impl IndicatorBank {
             },
             coef: [0.0; N_CHANNELS],
             row: [0.0; N_CHANNELS],
+            weight: [1.0; N_CHANNELS],
         })
+    }
+
+    /// Which wheelset sensors are present (default all): a sum over the wheelsets then
+    /// runs over those present and is scaled by `4 / n` (the mean times four), so that
+    /// an indicator keeps the scale the calibration was made with. `excitation` (and so
+    /// `normalised`) uses the wheelsets with a gyro; `slip` the wheelsets with both an
+    /// accelerometer and a gyro, in both of its sums (a ratio, so unscaled). The torque
+    /// and track channels are unaffected (the torques are estimated for every wheelset).
+    /// A group with no wheelset left gives NaN (the classifier leaves such a method
+    /// out: [`IndicatorBank::usable`]).
+    pub fn set_present(&mut self, acc: [bool; N_WHEELSETS], gyro: [bool; N_WHEELSETS]) {
+        let n_gyro = gyro.iter().filter(|g| **g).count();
+        let both: [bool; N_WHEELSETS] = std::array::from_fn(|i| acc[i] && gyro[i]);
+        let n_both = both.iter().filter(|g| **g).count();
+        let scaled = |on: bool, n: usize| {
+            if on && n > 0 {
+                N_WHEELSETS as f64 / n as f64
+            } else {
+                0.0
+            }
+        };
+        for i in 0..N_WHEELSETS {
+            self.weight[N_WHEELSETS + i] = scaled(gyro[i], n_gyro);
+            self.weight[3 * N_WHEELSETS + i] = scaled(both[i], n_both);
+            self.weight[4 * N_WHEELSETS + i] = scaled(both[i], n_both);
+        }
+    }
+
+    /// Whether `excitation` (a wheelset gyro) and `slip` (a wheelset with both an
+    /// accelerometer and a gyro) can be computed with the sensors present.
+    pub fn usable(&self) -> (bool, bool) {
+        let any = |g: usize| (0..N_WHEELSETS).any(|i| self.weight[g * N_WHEELSETS + i] > 0.0);
+        (any(1), any(3))
     }
 
     /// The parameters.
@@ -369,7 +405,10 @@ impl IndicatorBank {
                 continue;
             }
             self.coef[c] = self.history.correlate(c, taps);
-            var[c / 4] += self.stats[c].push(self.coef[c]).variance;
+            let v = self.stats[c].push(self.coef[c]).variance;
+            if self.weight[c] > 0.0 {
+                var[c / 4] += self.weight[c] * v;
+            }
         }
         // The AR model describes the torque's dynamics about its mean: an offset (a
         // sensor bias seen through the estimator, a steady curving torque) or a slow

@@ -84,7 +84,7 @@ pub mod traversal;
 
 pub use bank::{BankParams, ModelBank};
 pub use calibration::{Calibration, FitSettings, Method, MethodCalibration, TrainingSample};
-pub use classifier::{Classification, Classifier};
+pub use classifier::{Classification, Classifier, WheelsetSensors};
 pub use error::FusionError;
 pub use evaluate::{EvaluateParams, Evaluation, Evaluator, Truth};
 pub use fuzzy::{
