@@ -8,6 +8,7 @@
 //! |---|---|
 //! | [`psd`] | Welch power spectral density (one-sided, unit²/Hz, scipy-compatible) |
 //! | [`cwt`] | continuous wavelet transform (Morlet, complex Morlet) by FFT; moving variance of one scale, optionally scaled by a known irregularity rms |
+//! | [`iir`] | biquads (transposed direct form II) and the Butterworth low-pass as a cascade of them |
 //! | [`moving`] | trailing moving mean and variance, O(1) per sample |
 //! | [`lsq`] | moving-window least squares from running normal equations |
 //! | [`ar`] | output-regressor AR(n) identification, eigenvalues as `ln(z)/Ts`, moving average |
@@ -52,6 +53,7 @@
 pub mod ar;
 pub mod cwt;
 mod error;
+pub mod iir;
 pub mod lsq;
 pub mod metrics;
 pub mod moving;

@@ -34,6 +34,7 @@
 use crate::error::{
     PostprocError, Result, check_finite, check_len, check_sample_interval, window_samples,
 };
+use crate::iir::Biquad;
 use crate::lsq::{MovingLeastSquares, SingularPolicy};
 
 /// Parameters of the traction-coefficient identification.
@@ -394,23 +395,11 @@ impl Default for IntegratorParams {
     }
 }
 
-/// A biquad in transposed direct form II.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Biquad {
-    b: [f64; 3],
-    a: [f64; 2],
-}
-
-impl Biquad {
-    fn run(&self, x: &[f64], y: &mut [f64]) {
-        let mut st = IntegratorStream {
-            biquad: *self,
-            s1: 0.0,
-            s2: 0.0,
-        };
-        for (xi, yi) in x.iter().zip(y.iter_mut()) {
-            *yi = st.push(*xi);
-        }
+/// Runs `biquad` from a zero state over `x` into `y`.
+fn run(biquad: &Biquad, x: &[f64], y: &mut [f64]) {
+    let mut state = [0.0; 2];
+    for (xi, yi) in x.iter().zip(y.iter_mut()) {
+        *yi = biquad.step(&mut state, *xi);
     }
 }
 
@@ -420,18 +409,13 @@ impl Biquad {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IntegratorStream {
     biquad: Biquad,
-    s1: f64,
-    s2: f64,
+    state: [f64; 2],
 }
 
 impl IntegratorStream {
     /// Pushes `x[n]`, returns the filtered `y[n]` (the integral, or the high-passed value).
     pub fn push(&mut self, x: f64) -> f64 {
-        let b = &self.biquad;
-        let out = b.b[0] * x + self.s1;
-        self.s1 = b.b[1] * x - b.a[0] * out + self.s2;
-        self.s2 = b.b[2] * x - b.a[1] * out;
-        out
+        self.biquad.step(&mut self.state, x)
     }
 }
 
@@ -493,8 +477,7 @@ impl BandLimitedIntegrator {
     pub fn integrator_stream(&self) -> IntegratorStream {
         IntegratorStream {
             biquad: self.integrate,
-            s1: 0.0,
-            s2: 0.0,
+            state: [0.0; 2],
         }
     }
 
@@ -504,8 +487,7 @@ impl BandLimitedIntegrator {
     pub fn high_pass_stream(&self) -> IntegratorStream {
         IntegratorStream {
             biquad: self.high_pass,
-            s1: 0.0,
-            s2: 0.0,
+            state: [0.0; 2],
         }
     }
 
@@ -513,7 +495,7 @@ impl BandLimitedIntegrator {
     pub fn integrate_into(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
         check_len("integrator output", x.len(), out.len())?;
         check_finite("integrator input", x)?;
-        self.integrate.run(x, out);
+        run(&self.integrate, x, out);
         Ok(())
     }
 
@@ -521,7 +503,7 @@ impl BandLimitedIntegrator {
     pub fn high_pass_only(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
         check_len("high-pass output", x.len(), out.len())?;
         check_finite("high-pass input", x)?;
-        self.high_pass.run(x, out);
+        run(&self.high_pass, x, out);
         Ok(())
     }
 
