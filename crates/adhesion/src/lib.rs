@@ -21,6 +21,7 @@
 //! | [`stream`] | estimate and classify CSV input row by row |
 //! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
 //! | [`summary`] | the acceptance tables (Markdown) of a sweep summary |
+//! | [`timing`] | measured data's timestamps on a uniform grid: jitter, dropped rows filled with NaN, long gaps restart, clock drift tracked |
 //! | [`train`] | calibration from training runs |
 //! | [`prior`] | the estimator's coupled force prior fitted per speed (speed schedule, tuning) |
 //! | [`schema`] | every CSV layout |
@@ -55,6 +56,7 @@ pub mod scores;
 pub mod stream;
 pub mod summary;
 pub mod sweep;
+pub mod timing;
 pub mod train;
 
 pub use chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
