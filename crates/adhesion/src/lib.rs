@@ -15,6 +15,7 @@
 //! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
 //! | [`creep`] | creep curves of adhesion conditions |
 //! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
+//! | [`resample`] | `--resample HZ`: rows at any increasing times onto a uniform grid (anti-alias Butterworth, linear interpolation, delay compensated) |
 //! | [`scenarios`] | the main job, sweep cases, training runs |
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
 //! | [`report`] | reports and tables as values |
@@ -50,6 +51,7 @@ pub mod io;
 pub mod map;
 pub mod prior;
 pub mod report;
+pub mod resample;
 pub mod scenarios;
 pub mod schema;
 pub mod scores;
