@@ -16,6 +16,7 @@
 //! | [`creep`] | creep curves of adhesion conditions |
 //! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
 //! | [`resample`] | `--resample HZ`: rows at any increasing times onto a uniform grid (anti-alias Butterworth, linear interpolation, delay compensated) |
+//! | [`health`] | dead-sensor detection on measured data (stuck, NaN stream, saturated), latched per channel |
 //! | [`scenarios`] | the main job, sweep cases, training runs |
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
 //! | [`report`] | reports and tables as values |
@@ -46,6 +47,7 @@ pub mod compare;
 pub mod creep;
 pub mod design;
 pub mod error;
+pub mod health;
 pub mod input;
 pub mod io;
 pub mod map;
