@@ -14,21 +14,22 @@
 //!
 //! | quantity | value (fine rate ≫ fc; the bilinear transform only improves the stop band) |
 //! |---|---|
-//! | pass band | maximally flat, no ripple; `|H(f)|² = 1/(1 + (tan(πf/f_fine)/tan(πfc/f_fine))⁸)`: droop 0.003 % at 0.2·fc, 0.3 % at 0.5·fc, −3 dB at fc |
+//! | pass band | maximally flat, no ripple; magnitude² `1/(1 + (tan(πf/f_fine)/tan(πfc/f_fine))⁸)`: droop 0.0001 % at 0.2·fc, 0.2 % at 0.5·fc, 7.5 % at 0.8·fc, −3 dB at fc |
 //! | attenuation at the output Nyquist `HZ/2` (= 2·fc) | ≥ 24 dB |
 //! | attenuation at `HZ` (what aliases onto DC) | ≥ 48 dB |
 //! | group delay at low frequency | `2.613/(2π·fc)` (8.3 ms at `HZ` = 200), compensated |
 //!
 //! Project choice: `fc` at 0.25 rather than 0.4 of the output rate, because a 4th order at
 //! 0.4 attenuates the output Nyquist by only 8 dB; the vehicle's content the estimator
-//! uses (below 20 Hz) is untouched at any output rate ≥ 100 Hz (droop < 0.3 %).
+//! uses (below 20 Hz) is untouched at output rates ≥ 200 Hz (droop < 0.04 %); at 100 Hz,
+//! 20 Hz is at 0.8·fc and drops 7.5 % — raise `cutoff_fraction` or the rate if that matters.
 //!
 //! **Delay compensation.** The filter is causal; its delay at low frequency is the DC
 //! group delay `τ0` ([`Resampler::delay_s`]). The fine grid is placed `τ0` late
 //! (`t0 + τ0 + j/f_fine`) and its samples are stamped `τ0` earlier, on `t0 + k/HZ`: a slow
 //! signal comes out at its true time, and a ramp exactly (once settled). Above DC the
 //! Butterworth's phase is not linear, so a sine at `f` is off its time by a little more
-//! (`arg H(f)/(2πf) + τ0`: 0.2 ms at `f = fc/5`); what matters for a detector comparing
+//! (`arg H(f)/(2πf) + τ0`: under 0.3 ms at `f = fc/5`, tested); what matters for a detector comparing
 //! sensors is that **every channel, the speed included, passes the same filter** — pass
 //! them all through one `Resampler`. The output ends `τ0` before the last input row.
 //!
