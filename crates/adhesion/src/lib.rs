@@ -15,12 +15,15 @@
 //! | [`compare`] | two runs over the same track compared by distance (moving R², Sprague & Geers) |
 //! | [`creep`] | creep curves of adhesion conditions |
 //! | [`design`] | the estimator design a chain runs (one prior or a speed schedule) |
+//! | [`resample`] | `--resample HZ`: rows at any increasing times onto a uniform grid (anti-alias Butterworth, linear interpolation, delay compensated) |
+//! | [`health`] | dead-sensor detection on measured data (stuck, NaN stream, saturated), latched per channel |
 //! | [`scenarios`] | the main job, sweep cases, training runs |
 //! | [`scores`] | R² and classification scores ([`scores::Scorer`], [`scores::evaluate_csv`]) |
 //! | [`report`] | reports and tables as values |
 //! | [`stream`] | estimate and classify CSV input row by row |
 //! | [`sweep`] | grids of cases in parallel, summary rows, resume, merge |
 //! | [`summary`] | the acceptance tables (Markdown) of a sweep summary |
+//! | [`timing`] | measured data's timestamps on a uniform grid: jitter, dropped rows filled with NaN, long gaps restart, clock drift tracked |
 //! | [`train`] | calibration from training runs |
 //! | [`prior`] | the estimator's coupled force prior fitted per speed (speed schedule, tuning) |
 //! | [`schema`] | every CSV layout |
@@ -45,11 +48,13 @@ pub mod compare;
 pub mod creep;
 pub mod design;
 pub mod error;
+pub mod health;
 pub mod input;
 pub mod io;
 pub mod map;
 pub mod prior;
 pub mod report;
+pub mod resample;
 pub mod scenarios;
 pub mod schema;
 pub mod scores;
@@ -57,6 +62,7 @@ pub mod sensor_map;
 pub mod stream;
 pub mod summary;
 pub mod sweep;
+pub mod timing;
 pub mod train;
 
 pub use chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
