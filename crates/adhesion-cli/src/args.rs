@@ -39,6 +39,55 @@ pub struct ClassifyOptions {
     pub no_imm: bool,
 }
 
+/// How measured data are read (flattened into `estimate` and `classify`):
+/// docs/file-formats.md "Sensor map" and "Measured data: timing, resampling, dead sensors".
+#[derive(Debug, Args, Clone)]
+pub struct MeasuredArgs {
+    /// Sensor map TOML: the input's column name, unit and sign for each sensor, the time,
+    /// the speed and the distance (example fixtures/sensor-maps/logger.toml); sensors it
+    /// leaves out are absent and the estimator runs on those present. Default: the
+    /// toolkit's own columns (time_s, speed_mps, distance_m, the 14 sensor columns;
+    /// sensor columns missing from the file are absent).
+    #[arg(long)]
+    pub sensor_map: Option<PathBuf>,
+    /// Largest timestamp jitter accepted, as a fraction of the sample interval (a row
+    /// further from its sample slot is refused), 0.000001–0.45.
+    #[arg(long, default_value = "0.05", value_parser = float_above(0.0, 0.45, ""))]
+    pub jitter: f64,
+    /// Longest run of dropped rows or gap filled with NaN samples that the filter
+    /// predicts through [s], 0–60; a longer gap restarts the filter and is reported.
+    #[arg(long, default_value = "0.5", value_parser = float_in(0.0, 60.0, "s"))]
+    pub max_fill: f64,
+    /// Resample the input to this rate [Hz] first, 10–2000 (data logged non-uniformly
+    /// or at a rate to be changed): linear interpolation after a 4th-order Butterworth
+    /// anti-alias low-pass at 0.25 × the lower of the two rates, its delay compensated.
+    #[arg(long, value_parser = float_in(10.0, 2000.0, "Hz"))]
+    pub resample: Option<f64>,
+    /// Do not look for dead sensors (stuck value, NaN stream, saturated; a sensor found
+    /// dead is otherwise left out from then on, with a warning).
+    #[arg(long)]
+    pub no_dead_sensor_check: bool,
+}
+
+impl MeasuredArgs {
+    /// The library's options.
+    ///
+    /// # Errors
+    /// A sensor map that cannot be read or is invalid; a timing value out of range.
+    pub fn options(&self) -> anyhow::Result<adhesion::measured::MeasuredOptions> {
+        Ok(adhesion::measured::MeasuredOptions {
+            map: adhesion::io::load_sensor_map(self.sensor_map.as_deref())?,
+            timing: adhesion::timing::TimingPolicy {
+                jitter_fraction: self.jitter,
+                max_fill_s: self.max_fill,
+            }
+            .check()?,
+            health: (!self.no_dead_sensor_check).then(adhesion::health::HealthParams::default),
+            resample: self.resample.map(adhesion::resample::ResampleParams::new),
+        })
+    }
+}
+
 /// On-board detection of low wheel/rail adhesion: simulate, estimate, classify.
 #[derive(Debug, Parser)]
 #[command(name = "adhesion-cli", version, about, long_about = None)]

@@ -63,6 +63,9 @@ pub struct ClassifyArgs {
     /// Settling time for the summary's class shares [s].
     #[arg(long, default_value = "0", value_parser = float_in(0.0, 600.0, "s"))]
     pub summary_settle: f64,
+    /// How the input is read: sensor map, timing, resampling, dead sensors.
+    #[command(flatten)]
+    pub measured: crate::args::MeasuredArgs,
 }
 
 /// Runs the command.
@@ -71,7 +74,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
         args.classify.calibration.as_deref(),
     )?);
     let (src, name) = adhesion::io::open_source(&args.input)?;
-    let reader = ColumnReader::from_reader(src, name, &["time_s", "speed_mps"])?;
+    let reader = ColumnReader::from_reader(src, name, &[])?;
     let vehicle = adhesion::io::load_vehicle(args.vehicle.as_deref())?;
     let track = match &args.track {
         Some(p) => Some(adhesion::io::read_track_profile(
@@ -95,9 +98,10 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
             || args.schedule.is_some()
             || args.fixed_prior,
         summary_settle_s: args.summary_settle,
+        input: args.measured.options()?,
     };
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
-    let summary = classify_csv(reader, &mut out, &opts, |dt, sensor_mode| {
+    let summary = classify_csv(reader, &mut out, &opts, &|dt, sensor_mode, layout| {
         if sensor_mode {
             crate::config::estimator_design(
                 args.vehicle.as_deref(),
@@ -106,14 +110,26 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
                 args.fixed_prior,
                 true,
                 dt,
+                layout,
             )
         } else {
             // Not used in estimates mode; a plain filter keeps the chain type simple.
-            crate::config::estimator_design(args.vehicle.as_deref(), None, None, true, false, dt)
+            crate::config::estimator_design(
+                args.vehicle.as_deref(),
+                None,
+                None,
+                true,
+                false,
+                dt,
+                layout,
+            )
         }
     })?;
     out.commit()?;
     if !args.quiet {
+        for l in summary.input.lines() {
+            eprintln!("{l}");
+        }
         eprintln!("{}", summary.report(&cal.classes));
     }
     Ok(())

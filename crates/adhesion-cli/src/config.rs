@@ -23,6 +23,7 @@ pub fn estimator_design(
     fixed_prior: bool,
     have_speed: bool,
     dt_s: f64,
+    layout: &estimator::SensorLayout,
 ) -> Result<EstimatorDesign> {
     EstimatorOptions {
         vehicle: vehicle.map(Path::to_path_buf),
@@ -30,7 +31,7 @@ pub fn estimator_design(
         schedule: schedule.cloned(),
         fixed_prior,
     }
-    .design(have_speed, dt_s)
+    .design_for(have_speed, dt_s, layout)
 }
 
 /// The calibration (`--calibration`, default the bundled one) and, unless `--no-imm`, the

@@ -7,7 +7,7 @@
 
 use crate::args::float_in;
 use adhesion::io::{ColumnReader, Output, OutputTarget};
-use adhesion::stream::{EstimateOptions, estimate_csv, estimate_input_columns};
+use adhesion::stream::{EstimateOptions, estimate_csv};
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -58,22 +58,24 @@ pub struct EstimateArgs {
     /// Do not print the summary (R², gaps) on standard error.
     #[arg(long, short)]
     pub quiet: bool,
+    /// How the input is read: sensor map, timing, resampling, dead sensors.
+    #[command(flatten)]
+    pub measured: crate::args::MeasuredArgs,
 }
 
 /// Runs the command.
 pub fn run(args: &EstimateArgs) -> Result<()> {
-    let wanted = estimate_input_columns();
-    let wanted: Vec<&str> = wanted.iter().map(String::as_str).collect();
-    let reader = ColumnReader::open(&args.input, &wanted)?;
+    let reader = ColumnReader::open(&args.input, &[])?;
     let opts = EstimateOptions {
         keep: args.keep.clone(),
         lag_s: args.lag,
         settle_s: args.settle,
         need_truth: args.r2_output.is_some(),
         schedule_requested: args.schedule.is_some(),
+        input: args.measured.options()?,
     };
     let mut out = Output::open(&OutputTarget::parse(&args.output))?;
-    let summary = estimate_csv(reader, &mut out, &opts, |dt, have_speed| {
+    let summary = estimate_csv(reader, &mut out, &opts, &|dt, have_speed, layout| {
         crate::config::estimator_design(
             args.vehicle.as_deref(),
             args.tuning.as_deref(),
@@ -81,6 +83,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
             args.fixed_prior,
             have_speed,
             dt,
+            layout,
         )
     })?;
     out.commit()?;

@@ -459,10 +459,11 @@ mod tests {
             geometry: None,
             estimator_options_given: false,
             summary_settle_s: 0.0,
+            input: crate::measured::MeasuredOptions::default(),
         };
         let mut out = Vec::new();
-        crate::stream::classify_csv(reader, &mut out, &opts, |dt, _| {
-            crate::design::EstimatorOptions::default().design(true, dt)
+        crate::stream::classify_csv(reader, &mut out, &opts, &|dt, _, layout| {
+            crate::design::EstimatorOptions::default().design_for(true, dt, layout)
         })
         .unwrap();
         let (header, cols) = csv_columns(std::str::from_utf8(&out).unwrap());

@@ -112,6 +112,20 @@ pub fn load_calibration(path: Option<&Path>) -> Result<Calibration> {
     }
 }
 
+/// A sensor map TOML ([`crate::sensor_map`]), or the toolkit's own column layout.
+///
+/// # Errors
+/// The file cannot be read or is invalid (named, with the field and the accepted values).
+pub fn load_sensor_map(path: Option<&Path>) -> Result<crate::sensor_map::SensorMap> {
+    match path {
+        Some(p) => {
+            let source = format!("sensor map {}", p.display());
+            crate::sensor_map::SensorMap::from_toml(&read_text(p, "sensor map")?, &source)
+        }
+        None => Ok(crate::sensor_map::SensorMap::default()),
+    }
+}
+
 /// A route TOML (`docs/file-formats.md`: `name` and `[[point]]`s of `distance_m`,
 /// `lat_deg`, `lon_deg`).
 ///

@@ -52,6 +52,7 @@ pub mod health;
 pub mod input;
 pub mod io;
 pub mod map;
+pub mod measured;
 pub mod prior;
 pub mod report;
 pub mod resample;

@@ -522,5 +522,8 @@ pub fn estimate_summary(summary: &crate::stream::EstimateSummary, settle_s: f64)
         1.0 / summary.dt_s,
         summary.gaps
     );
+    for l in summary.input.lines() {
+        let _ = writeln!(s, "{l}");
+    }
     s
 }

@@ -375,6 +375,15 @@ impl SensorMapFile {
 }
 
 impl SensorMap {
+    /// The toolkit's layout without sensors: time, speed and distance only (an estimates
+    /// CSV read for its timing).
+    pub fn timing_only() -> Self {
+        Self {
+            sensors: Default::default(),
+            ..Self::default()
+        }
+    }
+
     /// Parses and checks a map's TOML text; `source` names it in messages.
     ///
     /// # Errors
@@ -417,9 +426,10 @@ impl SensorMap {
     }
 
     /// Resolves the map against a file's header (`name` names the file). A mapped column
-    /// missing from the file is refused with the columns the file has — except in the
-    /// default layout, where sensors not in the file are absent (and `speed_mps`,
-    /// `distance_m` optional).
+    /// missing from the file is refused with the columns the file has. In the default
+    /// layout `speed_mps` and `distance_m` are optional and the 14 sensor columns must be
+    /// all there or none (a file without sensors, e.g. an estimates CSV); a sensor is
+    /// left out only by a map that leaves it out.
     ///
     /// # Errors
     /// A mapped column that the file does not have.
@@ -454,11 +464,22 @@ impl SensorMap {
         let speed = optional("speed", &self.speed)?;
         let distance = optional("distance", &self.distance)?;
         let mut sensors: [Option<(usize, MappedColumn)>; N_SENSORS] = Default::default();
+        // The default layout: all 14 sensor columns, or none (an estimates CSV).
+        let any = self
+            .sensors
+            .iter()
+            .flatten()
+            .any(|c| pos(&c.column).is_some());
         for (k, slot) in sensors.iter_mut().enumerate() {
             if let Some(c) = &self.sensors[k] {
                 match pos(&c.column) {
                     Some(i) => *slot = Some((i, c.clone())),
-                    None if self.default_layout => {}
+                    None if self.default_layout && !any => {}
+                    None if self.default_layout => bail!(
+                        "{name}: missing column '{}' (columns present: {}; to run without that sensor, give a sensor map that leaves it out, --sensor-map)",
+                        c.column,
+                        headers.join(", ")
+                    ),
                     None => return Err(missing(SENSOR_KEYS[k], c)),
                 }
             }
@@ -639,6 +660,14 @@ ws1_yaw_rate = { column = "g1", unit = "deg/s", offset = 0.5 }
             .bind(&headers(&["time_s", "ws1_torque_yaw_est_nm"]), "e.csv")
             .unwrap();
         assert!(!b.has_sensors());
+        // Some but not all of the 14: refused, naming the first missing and the map.
+        let e = m.bind(&cols[..15], "x.csv").unwrap_err().to_string();
+        assert!(
+            e.contains("missing column 'body_yaw_rate_radps'") && e.contains("--sensor-map"),
+            "{e}"
+        );
+        let b = SensorMap::timing_only().bind(&cols, "x.csv").unwrap();
+        assert!(!b.has_sensors() && b.speed().is_some());
         let e = m.bind(&headers(&["t"]), "e.csv").unwrap_err().to_string();
         assert!(e.contains("missing column 'time_s'") && e.contains("--sensor-map"));
     }

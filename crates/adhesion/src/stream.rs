@@ -1,26 +1,29 @@
 //! Streaming commands over CSV input, row by row (nothing but the smoother's lag and the
-//! first two rows buffered): estimates from a sensor CSV ([`estimate_csv`]) and the
-//! adhesion classification of a sensor or estimates CSV ([`classify_csv`]), with the input
-//! policy of `docs/input-catalogue.md` (uniform time, gaps, plausibility; errors naming
-//! the file, the line and the column).
+//! first rows buffered): estimates from a sensor CSV ([`estimate_csv`]) and the adhesion
+//! classification of a sensor or estimates CSV ([`classify_csv`]), with the input policy
+//! of `docs/input-catalogue.md`. Both read through [`crate::measured::MeasuredInput`]: a
+//! sensor map (the user's column names, units, signs; absent sensors), timestamps on the
+//! nominal grid (jitter tolerated, dropped rows and short gaps filled with NaN samples the
+//! estimator predicts through, long gaps restart it and are reported), plausibility checks
+//! and dead-sensor detection (a faulted sensor is absent from then on: the estimator is
+//! rebuilt for the sensors left). Errors name the file, the line and the column.
 //!
-//! Estimate input policy: `time_s` must be uniform (the sample interval is taken from the
-//! first two rows; a row whose step differs is refused with its line number); an empty or
-//! NaN sensor cell is a gap: the filter skips that sample's measurement update and keeps
-//! predicting (documented in the estimator crate); an infinite value is refused;
-//! magnitudes are checked ([`crate::input`]).
+//! An empty or NaN sensor cell is a gap: the filter skips that sample's measurement
+//! update and keeps predicting (documented in the estimator crate); an infinite value is
+//! refused; magnitudes are checked ([`crate::input`]).
 
 use crate::bail;
-use crate::chain::{Chain, Track, mode_models, remove_track_terms};
+use crate::chain::{Chain, Track, mode_models_for, remove_track_terms};
 use crate::design::EstimatorDesign;
 use crate::error::{Result, ResultExt as _};
 use crate::input::MAX_SPEED_MPS;
 use crate::input::check_speed;
 use crate::io::ColumnReader;
+use crate::measured::{InputReport, MeasuredInput, MeasuredOptions, Step};
 use crate::schema::estimates_header;
 use crate::schema::{adhesion_header, format_adhesion_row};
 use crate::scores::R2Acc;
-use estimator::Estimate;
+use estimator::{Estimate, SensorLayout};
 use fusion::Calibration;
 use std::fmt::Write as _;
 use std::io::Write;
@@ -28,7 +31,8 @@ use std::sync::Arc;
 use vehicle_dynamics::sensor_column_names;
 use vehicle_dynamics::{TrackGeometry, TrackProfile, Vehicle};
 
-/// The columns an estimate input must have: `time_s` and the 14 sensors.
+/// The columns an estimate input has in the toolkit's own layout: `time_s` and the 14
+/// sensors (with a sensor map, the map says).
 pub fn estimate_input_columns() -> Vec<String> {
     let mut wanted = vec!["time_s".to_string()];
     wanted.extend(sensor_column_names().iter().map(|s| s.to_string()));
@@ -39,7 +43,7 @@ pub fn estimate_input_columns() -> Vec<String> {
 #[derive(Debug, Clone, Default)]
 pub struct EstimateOptions {
     /// Extra numeric input columns copied to the output (distance_m and speed_mps are
-    /// always copied when present).
+    /// always written when the input has them).
     pub keep: Vec<String>,
     /// Fixed-lag smoother lag \[s\] (0: the causal filter).
     pub lag_s: f64,
@@ -49,12 +53,14 @@ pub struct EstimateOptions {
     pub need_truth: bool,
     /// A speed schedule was asked for: refuse an input without `speed_mps`.
     pub schedule_requested: bool,
+    /// The sensor map, timing policy and dead-sensor detection.
+    pub input: MeasuredOptions,
 }
 
 /// What [`estimate_csv`] did.
 #[derive(Debug, Clone)]
 pub struct EstimateSummary {
-    /// Rows estimated.
+    /// Rows estimated (filled samples included).
     pub rows: u64,
     /// Rows with a gap (measurement update skipped).
     pub gaps: u64,
@@ -62,257 +68,248 @@ pub struct EstimateSummary {
     pub dt_s: f64,
     /// R² accumulators per channel when the input has the truth columns.
     pub r2: Option<[R2Acc; 8]>,
+    /// The input: timing, faults, absent sensors.
+    pub input: InputReport,
 }
 
-/// A row read ahead: (line, wanted values, pass-through values, truth values).
-type BufferedRow = (u64, Vec<f64>, Vec<f64>, Option<Vec<f64>>);
+/// The design closure's arguments: sample interval, whether the data have a speed, the
+/// sensors present.
+pub type DesignFn<'a> = dyn Fn(f64, bool, &SensorLayout) -> Result<EstimatorDesign> + 'a;
 
-/// Scores (after the settling time) and writes one estimate row.
-#[allow(clippy::too_many_arguments)]
-fn emit_row(
+/// The filter or the smoother of an estimate run, with the rows waiting for the
+/// smoother's estimates.
+enum Runner {
+    Filter(crate::design::CreepForceFilter),
+    Smoother(crate::design::CreepForceSmoother),
+}
+
+/// Per-row output of [`estimate_csv`]: time, pass-through values, truth.
+type Waiting = (f64, Vec<f64>, Option<Vec<f64>>);
+
+struct EstimateWriter<'o> {
+    out: &'o mut dyn Write,
+    acc: [R2Acc; 8],
+    line: String,
     settle_from: f64,
-    t: f64,
-    passv: &[f64],
-    truth: Option<&[f64]>,
-    e: &Estimate,
-    acc: &mut [R2Acc; 8],
-    line_buf: &mut String,
-    out: &mut dyn Write,
-) -> Result<()> {
-    if let Some(tr) = truth
-        && t >= settle_from
-    {
-        for (k, (a, b)) in tr.iter().zip(e.channels()).enumerate() {
-            acc[k].push(*a, b);
-        }
-    }
-    line_buf.clear();
-    let _ = write!(line_buf, "{}", t + 0.0);
-    for v in passv {
-        let _ = write!(line_buf, ",{}", v + 0.0);
-    }
-    for v in e.channels() {
-        let _ = write!(line_buf, ",{}", v + 0.0);
-    }
-    line_buf.push('\n');
-    out.write_all(line_buf.as_bytes())?;
-    Ok(())
 }
 
-/// Estimates the wheel/rail forces of every row of a sensor CSV (`reader`, opened with
-/// [`estimate_input_columns`]) and writes the estimates CSV to `out`; `design` builds the
-/// estimator for the input's sample interval and whether it has a `speed_mps` column.
+impl EstimateWriter<'_> {
+    fn emit(&mut self, t: f64, pass: &[f64], truth: Option<&[f64]>, e: &Estimate) -> Result<()> {
+        if let Some(tr) = truth
+            && t >= self.settle_from
+            && tr.iter().all(|v| v.is_finite())
+        {
+            for (k, (a, b)) in tr.iter().zip(e.channels()).enumerate() {
+                self.acc[k].push(*a, b);
+            }
+        }
+        self.line.clear();
+        let _ = write!(self.line, "{}", t + 0.0);
+        for v in pass {
+            let _ = write!(self.line, ",{}", v + 0.0);
+        }
+        for v in e.channels() {
+            let _ = write!(self.line, ",{}", v + 0.0);
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())?;
+        Ok(())
+    }
+}
+
+impl Runner {
+    fn new(design: &EstimatorDesign, lag: usize) -> Result<Self> {
+        Ok(match lag {
+            0 => Self::Filter(design.filter()),
+            n => Self::Smoother(design.smoother(n)?),
+        })
+    }
+
+    /// Ends a smoother's run: the rows still waiting get their estimates.
+    fn finish(
+        &mut self,
+        waiting: &mut std::collections::VecDeque<Waiting>,
+        w: &mut EstimateWriter<'_>,
+    ) -> Result<()> {
+        if let Self::Smoother(sm) = self {
+            let mut result = Ok(());
+            sm.finish(|e| {
+                if result.is_err() {
+                    return;
+                }
+                result = match waiting.pop_front() {
+                    Some(r) => w.emit(r.0, &r.1, r.2.as_deref(), &e),
+                    None => Err(crate::invalid!(
+                        "smoother tail longer than the waiting rows (a bug)"
+                    )),
+                };
+            });
+            result?;
+        }
+        Ok(())
+    }
+}
+
+/// Estimates the wheel/rail forces of every row of a sensor file (`reader`) and writes
+/// the estimates CSV to `out`; `design` builds the estimator for the input's sample
+/// interval, whether it has a speed, and the sensors present (again after a sensor is
+/// found faulted).
 ///
 /// # Errors
-/// Input refused by the policy (named by file, line and column); a write error.
+/// Input refused by the policy (named by file, line and column); a layout the estimator
+/// cannot work with; a write error.
 pub fn estimate_csv(
-    mut reader: ColumnReader,
+    reader: ColumnReader,
     out: &mut dyn Write,
     opts: &EstimateOptions,
-    design: impl FnOnce(f64, bool) -> Result<EstimatorDesign>,
+    design: &DesignFn<'_>,
 ) -> Result<EstimateSummary> {
-    reader.set_empty_as_nan(true);
-    let wanted = estimate_input_columns();
     let name = reader.name().to_string();
-
-    // Optional pass-through and truth columns.
-    let mut pass: Vec<&str> = ["distance_m", "speed_mps"]
-        .into_iter()
-        .filter(|c| reader.position(c).is_some())
-        .collect();
+    let mut keep_idx = Vec::new();
+    let mut keep_names: Vec<&str> = Vec::new();
     for k in &opts.keep {
-        if reader.position(k).is_none() {
+        let Some(i) = reader.position(k) else {
             bail!(
                 "{name}: --keep column '{k}' is not in the input (columns present: {})",
                 reader.headers().join(", ")
             );
-        }
-        if !pass.contains(&k.as_str()) {
-            pass.push(k.as_str());
+        };
+        if !keep_names.contains(&k.as_str()) && k != "distance_m" && k != "speed_mps" {
+            keep_idx.push(i);
+            keep_names.push(k.as_str());
         }
     }
     let truth_names = crate::schema::truth_force_columns();
     let truth_idx: Option<Vec<usize>> = truth_names.iter().map(|c| reader.position(c)).collect();
-    let pass_idx: Vec<usize> = pass.iter().filter_map(|c| reader.position(c)).collect();
     if opts.need_truth && truth_idx.is_none() {
         bail!(
             "{name}: --r2-output needs the truth columns (ws1_force_lat_true_n ... ws4_torque_yaw_true_nm), which the input does not have"
         );
     }
-
-    let mut row = vec![0.0; wanted.len()];
-    let mut first: Vec<BufferedRow> = Vec::with_capacity(2);
-    let extra = |r: &ColumnReader, idx: &[usize]| -> Result<Vec<f64>> {
-        let mut v = vec![0.0; idx.len()];
-        r.numbers_at(idx, &mut v)?;
-        Ok(v)
-    };
-    while first.len() < 2 {
-        match reader.next_row(&mut row)? {
-            Some(line) => {
-                let p = extra(&reader, &pass_idx)?;
-                let t = match &truth_idx {
-                    Some(ix) => Some(extra(&reader, ix)?),
-                    None => None,
-                };
-                first.push((line, row.clone(), p, t));
-            }
-            None => bail!("{name}: needs at least 2 data rows to know the sample interval"),
-        }
-    }
-    let t0 = first[0].1[0];
-    let dt = first[1].1[0] - t0;
-    if !t0.is_finite() {
+    let nk = keep_idx.len();
+    let mut extra = keep_idx.clone();
+    extra.extend(truth_idx.iter().flatten());
+    let mut input = MeasuredInput::new(reader, &opts.input, &extra)?;
+    if !input.has_sensors() {
         bail!(
-            "{name}: line {}, column 'time_s': {t0} is not a finite time",
-            first[0].0
+            "{name}: no sensor column (the 14 sensor columns of `simulate`, or the columns a sensor map names)"
         );
     }
-    if !(dt.is_finite() && dt > 0.0) {
+    let has_speed = input.has_speed();
+    let speed_column = input
+        .bound()
+        .speed()
+        .map_or(String::new(), |(_, c)| c.column().to_string());
+    let has_distance = input.has_distance();
+    if opts.schedule_requested && !has_speed {
         bail!(
-            "{name}: line {}: time_s must increase (got {} after {t0})",
-            first[1].0,
-            first[1].1[0]
+            "{name}: --schedule needs a speed column in the input (speed_mps, or one a sensor map names)"
         );
     }
-    let rate = 1.0 / dt;
-    if !(10.0..=2000.0).contains(&rate) {
-        bail!(
-            "{name}: lines {} and {}: sample rate {rate} Hz (time step {dt} s) is outside the accepted range [10, 2000] Hz (is time_s in ms?)",
-            first[0].0,
-            first[1].0
-        );
+    let dt = input.dt_s();
+    let lag = (opts.lag_s / dt).round() as usize;
+    let mut runner = Runner::new(&design(dt, has_speed, &input.layout())?, lag)?;
+    let mut pass: Vec<&str> = Vec::new();
+    if has_distance {
+        pass.push("distance_m");
     }
-    let speed_pos = pass.iter().position(|c| *c == "speed_mps");
-    if opts.schedule_requested && speed_pos.is_none() {
-        bail!("{name}: --schedule needs a speed_mps column in the input");
+    if has_speed {
+        pass.push("speed_mps");
     }
-    let lag_samples = (opts.lag_s / dt).round() as usize;
-    let shared = design(dt, speed_pos.is_some())?;
-    let mut est = shared.filter();
-    let mut smoother = match lag_samples {
-        0 => None,
-        n => Some(shared.smoother(n)?),
-    };
-    // Smoother mode: the rows waiting for their estimate (time, pass-through, truth),
-    // oldest first, at most `lag + 1`; their buffers are recycled.
-    type Waiting = (f64, Vec<f64>, Option<Vec<f64>>);
-    let mut waiting: std::collections::VecDeque<Waiting> =
-        std::collections::VecDeque::with_capacity(lag_samples + 1);
-    let mut spare: Vec<Waiting> = Vec::new();
-
+    pass.extend(&keep_names);
     writeln!(out, "{}", estimates_header(&pass))?;
-    let mut acc = [R2Acc::default(); 8];
-    let mut line_buf = String::with_capacity(512);
-    let mut gaps = 0u64;
-    let mut rows = 0u64;
-    let mut prev_t = t0 - dt;
-    let tol = (1e-6 * dt).max(1e-9);
-    let mut sensors = [0.0; 14];
-    let check = crate::input::SensorCheck::default();
-    let settle_from = t0 + opts.settle_s;
-    let emit = |t: f64,
-                passv: &[f64],
-                truth: Option<&[f64]>,
-                e: &Estimate,
-                acc: &mut [R2Acc; 8],
-                line_buf: &mut String,
-                out: &mut dyn Write| {
-        emit_row(settle_from, t, passv, truth, e, acc, line_buf, out)
+    let mut w = EstimateWriter {
+        out,
+        acc: [R2Acc::default(); 8],
+        line: String::with_capacity(512),
+        settle_from: f64::NAN,
     };
-    let mut handle = |line: u64,
-                      vals: &[f64],
-                      passv: &[f64],
-                      truth: Option<&[f64]>,
-                      out: &mut dyn Write|
-     -> Result<()> {
-        let t = vals[0];
-        if !t.is_finite() {
-            bail!("{name}: line {line}, column 'time_s': {t} is not a finite time");
-        }
-        if ((t - prev_t) - dt).abs() > tol.max(1e-9 * t.abs()) {
-            bail!(
-                "{name}: line {line}: non-uniform time step ({t} s after {prev_t} s; the sample interval is {dt} s)"
-            );
-        }
-        prev_t = t;
-        sensors.copy_from_slice(&vals[1..15]);
-        check.check(&format_args!("{name}: line {line}"), &sensors)?;
-        if let Some(i) = speed_pos
-            && passv[i].abs() > MAX_SPEED_MPS
-        {
-            bail!(
-                "{name}: line {line}, column 'speed_mps': {} m/s is beyond ±{MAX_SPEED_MPS} m/s (is the column in km/h?)",
-                passv[i]
-            );
-        }
-        if sensors.iter().any(|v| v.is_nan()) {
-            gaps += 1;
-        }
-        rows += 1;
-        if let Some(sm) = smoother.as_mut() {
-            let mut w = spare.pop().unwrap_or_default();
-            w.0 = t;
-            w.1.clear();
-            w.1.extend_from_slice(passv);
-            match (truth, &mut w.2) {
-                (Some(tr), Some(buf)) => {
-                    buf.clear();
-                    buf.extend_from_slice(tr);
+    let mut waiting: std::collections::VecDeque<Waiting> =
+        std::collections::VecDeque::with_capacity(lag + 1);
+    let mut spare: Vec<Waiting> = Vec::new();
+    let mut passv = vec![0.0; pass.len()];
+    let (mut rows, mut gaps) = (0u64, 0u64);
+    let has_truth = truth_idx.is_some();
+    while let Some(step) = input.next_step()? {
+        match step {
+            Step::Row(r) => {
+                if w.settle_from.is_nan() {
+                    w.settle_from = r.time_s + opts.settle_s;
                 }
-                (Some(tr), slot) => *slot = Some(tr.to_vec()),
-                (None, slot) => *slot = None,
+                if has_speed && r.speed_mps.abs() > MAX_SPEED_MPS {
+                    bail!(
+                        "{name}: line {}, column '{speed_column}': {} m/s is beyond ±{MAX_SPEED_MPS} m/s (is it in km/h? give its unit in a sensor map)",
+                        r.line,
+                        r.speed_mps
+                    );
+                }
+                let mut j = 0;
+                if has_distance {
+                    passv[j] = r.distance_m;
+                    j += 1;
+                }
+                if has_speed {
+                    passv[j] = r.speed_mps;
+                    j += 1;
+                }
+                passv[j..].copy_from_slice(&r.extra[..nk]);
+                let truth = has_truth.then(|| &r.extra[nk..]);
+                if r.sensors.iter().any(|v| v.is_nan()) {
+                    gaps += 1;
+                }
+                rows += 1;
+                let speed = if has_speed { r.speed_mps } else { f64::NAN };
+                match &mut runner {
+                    Runner::Filter(f) => {
+                        let e = f.update(&r.sensors, speed);
+                        w.emit(r.time_s, &passv, truth, &e)?;
+                    }
+                    Runner::Smoother(sm) => {
+                        let mut slot = spare.pop().unwrap_or_default();
+                        slot.0 = r.time_s;
+                        slot.1.clear();
+                        slot.1.extend_from_slice(&passv);
+                        match (truth, &mut slot.2) {
+                            (Some(tr), Some(buf)) => {
+                                buf.clear();
+                                buf.extend_from_slice(tr);
+                            }
+                            (Some(tr), s) => *s = Some(tr.to_vec()),
+                            (None, s) => *s = None,
+                        }
+                        waiting.push_back(slot);
+                        if let Some(e) = sm.push(&r.sensors, speed) {
+                            let done = waiting.pop_front().context(
+                                "smoother returned an estimate for no waiting row (a bug)",
+                            )?;
+                            w.emit(done.0, &done.1, done.2.as_deref(), &e)?;
+                            spare.push(done);
+                        }
+                    }
+                }
             }
-            waiting.push_back(w);
-            if let Some(e) = sm.push(&sensors, speed_pos.map_or(f64::NAN, |i| passv[i])) {
-                let w = waiting
-                    .pop_front()
-                    .context("smoother returned an estimate for no waiting row (a bug)")?;
-                emit(w.0, &w.1, w.2.as_deref(), &e, &mut acc, &mut line_buf, out)?;
-                spare.push(w);
+            Step::Restart { .. } => {
+                runner.finish(&mut waiting, &mut w)?;
+                runner = Runner::new(&design(dt, has_speed, &input.layout())?, lag)?;
             }
-            return Ok(());
+            Step::Fault { line, layout, .. } => {
+                runner.finish(&mut waiting, &mut w)?;
+                let d = design(dt, has_speed, &layout).with_context(|| {
+                    format!(
+                        "{name}: line {line}: after a sensor was found faulted, the sensors left"
+                    )
+                })?;
+                runner = Runner::new(&d, lag)?;
+            }
         }
-        let speed = speed_pos.map_or(f64::NAN, |i| passv[i]);
-        let e: Estimate = est.update(&sensors, speed);
-        emit(t, passv, truth, &e, &mut acc, &mut line_buf, out)
-    };
-    for (line, vals, p, t) in &first {
-        handle(*line, vals, p, t.as_deref(), out)?;
     }
-    let mut passv = vec![0.0; pass_idx.len()];
-    let mut truthv = vec![0.0; 8];
-    while let Some(line) = reader.next_row(&mut row)? {
-        reader.numbers_at(&pass_idx, &mut passv)?;
-        let truth = match &truth_idx {
-            Some(ix) => {
-                reader.numbers_at(ix, &mut truthv)?;
-                Some(truthv.as_slice())
-            }
-            None => None,
-        };
-        handle(line, &row, &passv, truth, out)?;
-    }
-    if let Some(sm) = smoother.as_mut() {
-        let mut result = Ok(());
-        sm.finish(|e| {
-            if result.is_err() {
-                return;
-            }
-            result = match waiting.pop_front() {
-                Some(w) => emit(w.0, &w.1, w.2.as_deref(), &e, &mut acc, &mut line_buf, out),
-                None => Err(crate::invalid!(
-                    "smoother tail longer than the waiting rows (a bug)"
-                )),
-            };
-        });
-        result?;
-    }
+    runner.finish(&mut waiting, &mut w)?;
     Ok(EstimateSummary {
         rows,
         gaps,
         dt_s: dt,
-        r2: truth_idx.is_some().then_some(acc),
+        r2: has_truth.then_some(w.acc),
+        input: input.report().clone(),
     })
 }
 
@@ -336,6 +333,8 @@ pub struct ClassifyOptions {
     pub estimator_options_given: bool,
     /// Settling time for the summary's class shares \[s\].
     pub summary_settle_s: f64,
+    /// The sensor map, timing policy and dead-sensor detection.
+    pub input: MeasuredOptions,
 }
 
 /// What [`classify_csv`] did.
@@ -351,61 +350,96 @@ pub struct ClassifySummary {
     pub track_mode: bool,
     /// The methods the classifier used.
     pub methods_used: Vec<String>,
+    /// The calibration's methods left out, with the reason.
+    pub methods_left_out: Vec<String>,
+    /// The input: timing, faults, absent sensors.
+    pub input: InputReport,
 }
 
-/// A row read before the sample interval is known: line, (time, speed), values,
-/// distance, alignment.
-type ClassifyRow = (u64, [f64; 2], Vec<f64>, f64, Option<[f64; 4]>);
-
-/// Parses the current row's cells at `idx` into `out`; an empty cell is a gap (NaN), as
-/// for the columns the reader reads itself (`set_empty_as_nan`). Errors name the line and
-/// column.
-fn numbers_or_gaps(r: &ColumnReader, idx: &[usize], out: &mut [f64]) -> Result<()> {
-    for (slot, &i) in out.iter_mut().zip(idx) {
-        if r.text(i).is_empty() {
-            *slot = f64::NAN;
-        } else {
-            r.numbers_at(&[i], std::slice::from_mut(slot))?;
-        }
+/// The multiple-model tracker's models for `layout`, or `None` with the reason when
+/// they cannot be built for it (the IMM and the bank are then left out).
+fn modes_for(
+    opts: &ClassifyOptions,
+    dt: f64,
+    layout: &SensorLayout,
+) -> Result<(Option<Arc<fusion::ModeModels>>, Option<String>)> {
+    if !opts.imm {
+        return Ok((None, None));
     }
-    Ok(())
+    if *layout == SensorLayout::all() {
+        return Ok((
+            Some(crate::chain::mode_models(
+                &opts.calibration.classes,
+                &opts.vehicle,
+                dt,
+            )?),
+            None,
+        ));
+    }
+    match mode_models_for(&opts.calibration.classes, &opts.vehicle, dt, layout) {
+        Ok(m) => Ok((Some(m), None)),
+        Err(e) => Ok((
+            None,
+            Some(format!(
+                "the multiple-model tracker cannot be built without {}: {}",
+                crate::sensor_map::absent_sensor_names(layout).join(", "),
+                e.chain()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>()
+                    .join(": ")
+            )),
+        )),
+    }
 }
 
-/// Classifies every row of a sensor CSV (the estimator runs inside) or of an estimates
+/// Classifies every row of a sensor file (the estimator runs inside) or of an estimates
 /// CSV (`ws1..4_torque_yaw_est_nm` with the wheelset accelerometers and gyros) and writes
-/// the adhesion CSV to `out`. `reader` is opened with `time_s, speed_mps` wanted;
-/// `distance_m` is copied when present and otherwise integrated from the speed. Truth
-/// columns, if present, are never read. `design` builds the estimator for the input's
-/// sample interval (and whether it is sensor input).
+/// the adhesion CSV to `out`. The speed is required; the distance is copied when present
+/// and otherwise integrated from the speed. Truth columns, if present, are never read.
+/// `design` builds the estimator for the input's sample interval, whether it is sensor
+/// input, and the sensors present (again after a sensor is found faulted).
 ///
 /// # Errors
-/// Input refused by the policy (named by file, line and column); a write error.
+/// Input refused by the policy (named by file, line and column); a layout the estimator
+/// cannot work with; a write error.
 pub fn classify_csv(
-    mut reader: ColumnReader,
+    reader: ColumnReader,
     out: &mut dyn Write,
     opts: &ClassifyOptions,
-    design: impl FnOnce(f64, bool) -> Result<EstimatorDesign>,
+    design: &DesignFn<'_>,
 ) -> Result<ClassifySummary> {
     let cal = &opts.calibration;
-    let sensor_names = sensor_column_names();
     let name = reader.name().to_string();
-    reader.set_empty_as_nan(true);
     let has = |c: &str| reader.position(c).is_some();
-    let sensor_mode = sensor_names.iter().all(|c| has(c));
+    let default_map = opts.input.map.is_default_layout();
+    let any_sensor = sensor_column_names().iter().any(|c| has(c));
     let torque_names = crate::schema::wheelset_columns("torque_yaw_est_nm");
     let gyro_names: Vec<String> = crate::schema::wheelset_columns("acc_lat_mps2")
         .into_iter()
         .chain(crate::schema::wheelset_columns("yaw_rate_radps"))
         .collect();
-    if !sensor_mode {
+    let estimates_mode = default_map && torque_names.iter().all(|c| has(c));
+    if default_map && !estimates_mode && !any_sensor {
         let missing: Vec<&String> = torque_names
             .iter()
             .chain(&gyro_names)
             .filter(|c| !has(c))
             .collect();
+        bail!(
+            "{name}: neither a sensor CSV (the 14 sensor columns of `simulate`, or the columns a sensor map names) nor an estimates CSV with the wheelset gyros: missing {} (make the estimates with `estimate --keep ws1_acc_lat_mps2,…,ws4_acc_lat_mps2,ws1_yaw_rate_radps,…,ws4_yaw_rate_radps`)",
+            missing
+                .iter()
+                .map(|s| s.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let mut extra: Vec<usize> = Vec::new();
+    if estimates_mode {
+        let missing: Vec<&String> = gyro_names.iter().filter(|c| !has(c)).collect();
         if !missing.is_empty() {
             bail!(
-                "{name}: neither a sensor CSV (the 14 sensor columns of `simulate`) nor an estimates CSV with the wheelset gyros: missing {} (make the estimates with `estimate --keep ws1_acc_lat_mps2,…,ws4_acc_lat_mps2,ws1_yaw_rate_radps,…,ws4_yaw_rate_radps`)",
+                "{name}: an estimates CSV needs the wheelset accelerometers and gyros too: missing {} (make the estimates with `estimate --keep ws1_acc_lat_mps2,…,ws4_acc_lat_mps2,ws1_yaw_rate_radps,…,ws4_yaw_rate_radps`)",
                 missing
                     .iter()
                     .map(|s| s.as_str())
@@ -413,60 +447,65 @@ pub fn classify_csv(
                     .join(", ")
             );
         }
-    }
-    if !sensor_mode && opts.estimator_options_given {
-        bail!(
-            "{name}: --tuning/--schedule/--fixed-prior apply to sensor input only (this is an estimates CSV)"
+        if opts.estimator_options_given {
+            bail!(
+                "{name}: --tuning/--schedule/--fixed-prior apply to sensor input only (this is an estimates CSV)"
+            );
+        }
+        extra.extend(
+            torque_names
+                .iter()
+                .chain(&gyro_names)
+                .filter_map(|c| reader.position(c)),
         );
     }
-    let value_idx: Vec<usize> = if sensor_mode {
-        sensor_names
-            .iter()
-            .filter_map(|c| reader.position(c))
-            .collect()
-    } else {
-        torque_names
-            .iter()
-            .chain(&gyro_names)
-            .filter_map(|c| reader.position(c))
-            .collect()
-    };
-    let value_names: Vec<String> = value_idx
-        .iter()
-        .map(|&i| reader.headers()[i].clone())
-        .collect();
-    let dist_idx = reader.position("distance_m");
-    let track_idx: Option<Vec<usize>> = if opts.track_from_input {
+    let n_est = extra.len();
+    let track_from_input = if opts.track_from_input {
         let names = crate::schema::wheelset_columns("irregularity_m");
         let idx: Option<Vec<usize>> = names.iter().map(|c| reader.position(c)).collect();
         match idx {
-            Some(i) => Some(i),
+            Some(i) => {
+                extra.extend(i);
+                true
+            }
             None => bail!(
                 "{name}: --track-from-input needs the columns {} (from `simulate`)",
                 names.join(", ")
             ),
         }
     } else {
-        None
+        false
     };
+    // An estimates CSV is read for its time, speed and distance only.
+    let mut input_opts = opts.input.clone();
+    if estimates_mode {
+        input_opts.health = None;
+        input_opts.map = crate::sensor_map::SensorMap::timing_only();
+    }
+    let mut input = MeasuredInput::new(reader, &input_opts, &extra)?;
+    let sensor_mode = !estimates_mode;
+    if !input.has_speed() {
+        bail!("{name}: classify needs the speed (a speed_mps column, or one a sensor map names)");
+    }
+    let has_distance = input.has_distance();
     let vehicle = &opts.vehicle;
     let track = match &opts.track {
         Some(profile) => {
-            if dist_idx.is_none() {
-                bail!("{name}: --track needs a distance_m column in the input");
+            if !has_distance {
+                bail!("{name}: --track needs a distance column in the input");
             }
             Some(Track::new(profile.clone(), vehicle))
         }
         None => None,
     };
-    let track_mode = track.is_some() || track_idx.is_some();
+    let track_mode = track.is_some() || track_from_input;
     let geometry = match &opts.geometry {
         Some(g) => {
             if !sensor_mode {
                 bail!("{name}: --track-geometry needs sensor input (it corrects the sensors)");
             }
-            if dist_idx.is_none() {
-                bail!("{name}: --track-geometry needs a distance_m column in the input");
+            if !has_distance {
+                bail!("{name}: --track-geometry needs a distance column in the input");
             }
             Some(g)
         }
@@ -474,118 +513,99 @@ pub fn classify_csv(
     };
     let offsets = *vehicle.site_offsets_m();
     let behind = offsets.iter().copied().fold(0.0, f64::max);
-
-    let mut row = [0.0; 2];
-    let mut vals = vec![0.0; value_idx.len()];
-    let mut trk = [0.0; 4];
-    let mut d1 = [0.0];
-    let mut first: Vec<ClassifyRow> = Vec::new();
-    let read_extra = |r: &ColumnReader,
-                      vals: &mut [f64],
-                      d1: &mut [f64; 1],
-                      trk: &mut [f64; 4]|
-     -> Result<(f64, Option<[f64; 4]>)> {
-        numbers_or_gaps(r, &value_idx, vals)?;
-        let d = match dist_idx {
-            Some(i) => {
-                numbers_or_gaps(r, &[i], d1)?;
-                d1[0]
-            }
-            None => f64::NAN,
-        };
-        let t = match &track_idx {
-            Some(ix) => {
-                numbers_or_gaps(r, ix, trk)?;
-                Some(*trk)
-            }
-            None => None,
-        };
-        Ok((d, t))
-    };
-    while first.len() < 2 {
-        match reader.next_row(&mut row)? {
-            Some(line) => {
-                let (d, t) = read_extra(&reader, &mut vals, &mut d1, &mut trk)?;
-                first.push((line, row, vals.clone(), d, t));
-            }
-            None => bail!("{name}: needs at least 2 data rows to know the sample interval"),
-        }
-    }
-    let t0 = first[0].1[0];
-    let dt = first[1].1[0] - t0;
-    if !(dt.is_finite() && dt > 0.0) {
-        bail!(
-            "{name}: line {}: time_s must increase (got {} after {t0})",
-            first[1].0,
-            first[1].1[0]
-        );
-    }
-    let gains = design(dt, sensor_mode)?;
-    let modes = if sensor_mode && opts.imm {
-        Some(mode_models(&cal.classes, vehicle, dt)?)
+    let dt = input.dt_s();
+    let layout = if sensor_mode {
+        input.layout()
     } else {
-        None
+        SensorLayout::all()
     };
-    let mut pipe = Chain::classifying(gains.filter(), cal.clone(), dt, track_mode, modes)?;
-    let classes = cal.classes.clone();
-    let methods_used: Vec<String> = pipe
-        .classifier()
-        .context("a classifying chain")?
+    let build = |layout: &SensorLayout| -> Result<(Chain, Option<String>)> {
+        let gains = design(dt, sensor_mode, layout)?;
+        let (modes, why) = if sensor_mode {
+            modes_for(opts, dt, layout)?
+        } else {
+            (None, None)
+        };
+        let chain =
+            Chain::classifying_for(gains.filter(), cal.clone(), dt, track_mode, modes, *layout)?;
+        Ok((chain, why))
+    };
+    let (mut pipe, modes_missing) = build(&layout)?;
+    let classifier = pipe.classifier().context("a classifying chain")?;
+    let methods_used: Vec<String> = classifier
         .methods_used()
         .map(|m| m.name().to_string())
         .collect();
+    let mut methods_left_out: Vec<String> = classifier
+        .methods_left_out()
+        .iter()
+        .filter(|(m, _)| (!m.needs_track() || track_mode) && (!m.is_model_based() || opts.imm))
+        .map(|(m, r)| format!("{} ({r})", m.name()))
+        .collect();
+    if let Some(why) = modes_missing {
+        methods_left_out.push(format!("imm, bank ({why})"));
+    }
+    let classes = cal.classes.clone();
 
     writeln!(out, "{}", adhesion_header(&classes))?;
     let mut line_buf = String::with_capacity(512);
-    let mut prev_t = t0 - dt;
-    let tol = (1e-6 * dt).max(1e-9);
     let mut distance = 0.0;
     let mut counts = vec![0u64; classes.len()];
     let mut rows = 0u64;
+    let mut t0 = f64::NAN;
+    let mut last_est = [0.0; 12];
     let mut sensors = [0.0; 14];
-    let mut handle = |line: u64,
-                      r: &[f64; 2],
-                      v: &[f64],
-                      d: f64,
-                      tr: Option<[f64; 4]>,
-                      out: &mut dyn Write|
-     -> Result<()> {
-        let (t, speed) = (r[0], r[1]);
-        if !t.is_finite() || ((t - prev_t) - dt).abs() > tol.max(1e-9 * t.abs()) {
-            bail!(
-                "{name}: line {line}: non-uniform time step ({t} s after {prev_t} s; the sample interval is {dt} s)"
-            );
+    while let Some(step) = input.next_step()? {
+        let r = match step {
+            Step::Row(r) => r,
+            Step::Restart { gap_s, .. } => {
+                if !has_distance {
+                    distance += gap_s * input.last_speed_mps();
+                }
+                pipe = build(&pipe.layout())?.0;
+                continue;
+            }
+            Step::Fault { line, layout, .. } => {
+                let gains = design(dt, true, &layout).with_context(|| {
+                    format!(
+                        "{name}: line {line}: after a sensor was found faulted, the sensors left"
+                    )
+                })?;
+                let (modes, _) = modes_for(opts, dt, &layout)?;
+                pipe.replace_sensors(gains.filter(), modes, layout);
+                continue;
+            }
+        };
+        let (line, t, speed) = (r.line, r.time_s, r.speed_mps);
+        if t0.is_nan() {
+            t0 = t;
         }
         check_speed(&format!("{name}: line {line}"), speed)?;
-        if let Some((k, _)) = v.iter().enumerate().find(|(_, x)| x.is_infinite()) {
-            bail!(
-                "{name}: line {line}, column '{}': infinite value (sensor and estimate values must be finite; leave a cell empty for a gap)",
-                value_names[k]
-            );
-        }
-        prev_t = t;
-        distance = if dist_idx.is_some() {
-            if !d.is_finite() {
-                bail!("{name}: line {line}: distance_m is not a finite number");
+        distance = if has_distance {
+            if !r.distance_m.is_finite() {
+                bail!("{name}: line {line}: the distance is not a finite number");
             }
-            d
+            r.distance_m
         } else if rows == 0 {
             0.0
         } else {
             distance + speed * dt
         };
+        let tr: Option<[f64; 4]> =
+            track_from_input.then(|| std::array::from_fn(|i| r.extra[n_est + i]));
         let alignment = match (&track, tr) {
             (Some(tk), _) => tk.at(distance),
             (None, Some(a)) if a.iter().all(|x| x.is_finite()) => Some(a),
+            (None, Some(_)) if r.filled => None,
             _ => None,
         };
-        if track_mode && alignment.is_none() {
+        if track_mode && alignment.is_none() && !r.filled {
             bail!(
                 "{name}: line {line}: no track alignment at distance {distance} m (outside the track profile or not finite)"
             );
         }
         let c = if sensor_mode {
-            sensors.copy_from_slice(v);
+            sensors.copy_from_slice(&r.sensors);
             if let Some(g) = &geometry {
                 let ds = g.distances_m();
                 let (first, last) = (ds[0], ds[ds.len() - 1]);
@@ -603,12 +623,20 @@ pub fn classify_csv(
             pipe.step(&sensors, speed, alignment.as_ref())
                 .classification
         } else {
-            let torque: [f64; 4] = std::array::from_fn(|i| v[i]);
-            let acc: [f64; 4] = std::array::from_fn(|i| v[4 + i]);
-            let gyro: [f64; 4] = std::array::from_fn(|i| v[8 + i]);
-            if torque.iter().any(|x| x.is_nan()) {
-                bail!("{name}: line {line}: an estimated torque is empty or NaN");
+            if r.filled {
+                // A filled sample of an estimates CSV: the last estimates are held.
+            } else {
+                if let Some(k) = (0..4).find(|&k| r.extra[k].is_nan()) {
+                    bail!(
+                        "{name}: line {line}: the estimated torque {} is empty or NaN",
+                        torque_names[k]
+                    );
+                }
+                last_est.copy_from_slice(&r.extra[..12]);
             }
+            let torque: [f64; 4] = std::array::from_fn(|i| last_est[i]);
+            let acc: [f64; 4] = std::array::from_fn(|i| last_est[4 + i]);
+            let gyro: [f64; 4] = std::array::from_fn(|i| last_est[8 + i]);
             pipe.step_estimates(&torque, &acc, &gyro, speed, alignment.as_ref())
                 .classification
         };
@@ -620,14 +648,6 @@ pub fn classify_csv(
         format_adhesion_row(&mut line_buf, t, distance, speed, &classes, c);
         line_buf.push('\n');
         out.write_all(line_buf.as_bytes())?;
-        Ok(())
-    };
-    for (line, r, v, d, tr) in &first {
-        handle(*line, r, v, *d, *tr, out)?;
-    }
-    while let Some(line) = reader.next_row(&mut row)? {
-        let (d, tr) = read_extra(&reader, &mut vals, &mut d1, &mut trk)?;
-        handle(line, &row, &vals, d, tr, out)?;
     }
     Ok(ClassifySummary {
         rows,
@@ -635,6 +655,8 @@ pub fn classify_csv(
         sensor_mode,
         track_mode,
         methods_used,
+        methods_left_out,
+        input: input.report().clone(),
     })
 }
 
@@ -725,6 +747,31 @@ impl ClassifySummary {
             let _ = write!(s, " {c} {:.1} %", 100.0 * *n as f64 / total.max(1) as f64);
         }
         let _ = write!(s, "; methods used: {}", self.methods_used.join(", "));
+        if !self.methods_left_out.is_empty() {
+            let _ = write!(s, "; left out: {}", self.methods_left_out.join(", "));
+        }
         s
+    }
+}
+
+impl InputReport {
+    /// The lines a command reports about its input (absent sensors, timing repairs,
+    /// sensor faults); empty for a clean file with every sensor.
+    pub fn lines(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        if !self.absent.is_empty() {
+            v.push(format!(
+                "sensors absent (not in the input or the sensor map): {}",
+                self.absent.join(", ")
+            ));
+        }
+        let t = &self.timing;
+        if t.filled > 0 || t.restarts > 0 {
+            v.push(format!("timing: {t}"));
+        }
+        for f in &self.faults {
+            v.push(format!("warning: {f}"));
+        }
+        v
     }
 }

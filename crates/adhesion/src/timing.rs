@@ -279,6 +279,27 @@ impl std::fmt::Display for TimingReport {
     }
 }
 
+/// A time in a message, to 9 significant digits (a fitted slot time's last bits are
+/// noise: 0.4999999999999999 reads 0.5).
+struct Sig(f64);
+
+impl std::fmt::Display for Sig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        if v == 0.0 || !v.is_finite() {
+            return write!(f, "{v}");
+        }
+        let digits = (8 - v.abs().log10().floor() as i32).max(0) as usize;
+        let s = format!("{v:.digits$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        f.write_str(&s)
+    }
+}
+
 /// The streaming regridder (see the module docs): push each row's time in order.
 ///
 /// Internals: the clock fit is kept in a frame whose origin is the last accepted row
@@ -464,13 +485,13 @@ impl TimeGrid {
             let lo = (pos.floor()).max(1.0);
             let prev_slot = self.last_t + base;
             bail!(
-                "{}: time_s = {t} falls between sample slots: the slots near it are at {} s and {} s (± {} s: the jitter tolerance of {} % of the {} s interval{}); a logger's jitter should be well inside that",
+                "{}: time_s = {t} falls between sample slots: the slots near it are at {} s and {} s (± {} s: the jitter tolerance of {} % of the {} s interval{}); a logger's jitter should be well inside that (--jitter sets the tolerance)",
                 at(),
-                prev_slot + lo * b,
-                prev_slot + (lo + 1.0) * b,
-                tol * b,
+                Sig(prev_slot + lo * b),
+                Sig(prev_slot + (lo + 1.0) * b),
+                Sig(tol * b),
                 100.0 * self.jitter_fraction,
-                b,
+                Sig(b),
                 if tol > self.jitter_fraction {
                     ", widened while the clock fit has few rows"
                 } else {

@@ -281,7 +281,7 @@ fn non_monotonic_time() {
         "backwards-start",
         with_cell(1, 0, "-1").as_bytes(),
         &[],
-        &["line 3: time_s must increase"],
+        &["line 3: time_s = -1 is before the previous row's 0 (out of order)"],
     );
     // A repeated time stamp later on.
     let t = sensors()
@@ -295,7 +295,10 @@ fn non_monotonic_time() {
         "repeated",
         with_cell(50, 0, t).as_bytes(),
         &[],
-        &["line 52: non-uniform time step"],
+        &[
+            "line 52: time_s = ",
+            "repeats the previous row's time (duplicate timestamp)",
+        ],
     );
 }
 
@@ -316,8 +319,9 @@ fn non_uniform_time() {
         with_cell(100, 0, &format!("{}", t + 1e-3)).as_bytes(),
         &[],
         &[
-            "line 102: non-uniform time step",
-            "the sample interval is 0.005 s",
+            "line 102: time_s = ",
+            "falls between sample slots",
+            "the jitter tolerance of 5 % of the 0.005 s interval",
         ],
     );
     // A sample rate outside the estimator's range (1 kHz is fine, 5 kHz is not).

@@ -308,7 +308,7 @@ fn bad_inputs_are_refused_with_the_line_and_no_output() {
     let p = edited(d, 50, "time_s", "0.2461");
     let err = fail_to_file(d, &["classify", "--input", s(&p), "--no-imm"]);
     assert!(
-        err.contains("line 50") && err.contains("non-uniform time step"),
+        err.contains("line 50: time_s = 0.2461 falls between sample slots"),
         "{err}"
     );
 

@@ -178,14 +178,15 @@ fn bad_input_is_refused_and_writes_nothing() {
     // Missing sensor column: named.
     let no_gyro = text.replace("ws3_yaw_rate_radps", "ws3_yaw_rate");
     check(&no_gyro, "missing column 'ws3_yaw_rate_radps'", &[]);
-    // Non-uniform time: the line is named.
+    // A row moved onto the next row's time: it takes that slot (the slot it left is a
+    // dropped row, filled), and the next row then repeats its time: named.
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     let mut cells: Vec<String> = lines[500].split(',').map(String::from).collect();
     cells[0] = "2.5".into();
     lines[500] = cells.join(",");
     check(
         &(lines.join("\n") + "\n"),
-        "line 501: non-uniform time step",
+        "line 502: time_s = 2.5 repeats the previous row's time (duplicate timestamp)",
         &[],
     );
     // A non-numeric cell: line and column named.
