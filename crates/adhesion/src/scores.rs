@@ -230,13 +230,19 @@ pub fn evaluator(
 }
 
 /// True when two sample times are the same sample.
-fn same_time(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-9_f64.max(1e-12 * a.abs())
+/// Rows of the adhesion and truth files join when their times differ by at most this
+/// fraction of the truth's sample interval: `classify` keeps a measured row's own time
+/// stamp, which jitters about its sample slot (accepted up to `--jitter`, at most 0.45).
+pub const JOIN_TOLERANCE: f64 = 0.45;
+
+fn same_time(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol.max(1e-9).max(1e-12 * a.abs())
 }
 
 /// Scores an adhesion CSV (`adh`, opened with `time_s` wanted: the output of `classify`)
 /// against the truth of a sensor CSV (`truth`, opened with `time_s, distance_m`: the
-/// output of `simulate`), joined row by row on equal time. `names` are the classes.
+/// output of `simulate`), joined row by row on time (within [`JOIN_TOLERANCE`] of the
+/// sample interval). `names` are the classes.
 ///
 /// # Errors
 /// Rows that do not join, an unknown condition name, a missing column (each named with
@@ -270,6 +276,8 @@ pub fn evaluate_csv(
     let mut arow = [0.0];
     let mut trow = [0.0; 2];
     let mut rows = 0u64;
+    let mut first: Option<(f64, f64, u64, u64)> = None;
+    let mut tol = 0.0;
     loop {
         let a = adh.next_row(&mut arow)?;
         let t = truth.next_row(&mut trow)?;
@@ -284,11 +292,26 @@ pub fn evaluate_csv(
             (Some(a), Some(t)) => (a, t),
         };
         let (time_s, distance_m) = (trow[0], trow[1]);
-        if !same_time(arow[0], time_s) {
-            bail!(
-                "{adh_name}: line {aline} has time_s = {} but {truth_name}: line {tline} has time_s = {time_s}; rows are joined by equal time",
-                arow[0]
-            );
+        // The tolerance needs the truth's interval: the first row is checked with the
+        // second.
+        match first {
+            None => first = Some((arow[0], time_s, aline, tline)),
+            Some((a0, t0, l0, m0)) => {
+                if rows == 1 {
+                    tol = JOIN_TOLERANCE * (time_s - t0).abs();
+                    if !same_time(a0, t0, tol) {
+                        bail!(
+                            "{adh_name}: line {l0} has time_s = {a0} but {truth_name}: line {m0} has time_s = {t0}; rows are joined by time (within {JOIN_TOLERANCE} of the sample interval)"
+                        );
+                    }
+                }
+                if !same_time(arow[0], time_s, tol) {
+                    bail!(
+                        "{adh_name}: line {aline} has time_s = {} but {truth_name}: line {tline} has time_s = {time_s}; rows are joined by time (within {JOIN_TOLERANCE} of the sample interval)",
+                        arow[0]
+                    );
+                }
+            }
         }
         let text = adh.text(cond_col);
         let Some(predicted) = class_of(&names, text) else {

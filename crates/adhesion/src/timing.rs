@@ -274,7 +274,7 @@ impl std::fmt::Display for TimingReport {
             self.filled,
             self.restarts,
             100.0 * self.max_jitter_fraction,
-            self.longest_gap_s
+            Sig(self.longest_gap_s)
         )
     }
 }

@@ -11,6 +11,7 @@ mod estimate;
 mod evaluate;
 mod fit_prior;
 mod map;
+mod measured;
 mod pipeline;
 mod readme;
 mod run;

@@ -1,0 +1,261 @@
+//! Measured data in (issue #15): a logger's file — other column names and units, a
+//! flipped axis, timestamp jitter, dropped rows, a sensor that dies — read through a
+//! sensor map gives the classification of the clean file; absent sensors; resampling of
+//! non-uniform data; the refusals of the new inputs.
+//!
+//! The "recorded run" is the main job (160 s, every class, seed 1), simulated once per
+//! test process; the logger file is written from it here (seeded), so the test needs no
+//! other tool.
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn cli() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_adhesion-cli"))
+}
+
+fn run(args: &[&str]) -> Output {
+    cli().args(args).output().unwrap()
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = run(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stderr).to_string()
+}
+
+fn fail(args: &[&str]) -> String {
+    let out = run(args);
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "{args:?} succeeded: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    err
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+/// The main job's sensor CSV, simulated once.
+fn recorded() -> &'static Path {
+    static SIM: OnceLock<PathBuf> = OnceLock::new();
+    SIM.get_or_init(|| {
+        let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join("measured_main_job.csv");
+        let scenario = repo("fixtures/scenarios/main-job.toml");
+        ok(&[
+            "simulate",
+            "--scenario",
+            s(&scenario),
+            "-q",
+            "--output",
+            s(&p),
+        ]);
+        p
+    })
+}
+
+/// A CSV as header and rows of cells.
+fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header.iter().position(|h| h == name).unwrap()
+}
+
+/// splitmix64: a seeded uniform in [0, 1) (no dependency for a test's randomness).
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The logger's columns: (toolkit column, logger column, factor, sign).
+const G: f64 = 9.806_65;
+fn logger_columns() -> Vec<(String, String, f64)> {
+    let deg = 180.0 / std::f64::consts::PI;
+    let mut v = Vec::new();
+    for i in 1..=4 {
+        let sign = if i == 2 { -1.0 } else { 1.0 };
+        v.push((format!("ws{i}_acc_lat_mps2"), format!("AY_WS{i}"), sign / G));
+    }
+    for i in 1..=4 {
+        v.push((format!("ws{i}_yaw_rate_radps"), format!("GZ_WS{i}"), deg));
+    }
+    for (site, name) in [("bogie1", "B1"), ("bogie2", "B2"), ("body", "BODY")] {
+        v.push((
+            format!("{site}_acc_lat_mps2"),
+            format!("AY_{name}"),
+            1.0 / G,
+        ));
+    }
+    for (site, name) in [("bogie1", "B1"), ("bogie2", "B2"), ("body", "BODY")] {
+        v.push((format!("{site}_yaw_rate_radps"), format!("GZ_{name}"), deg));
+    }
+    v
+}
+
+/// What the logger file gets wrong.
+struct Faults {
+    /// Timestamp jitter, uniform in ± this fraction of the interval.
+    jitter: f64,
+    /// Probability of a dropped row.
+    drop: f64,
+    /// A sensor (toolkit column) stuck at its value from this time on.
+    stuck: Option<(&'static str, f64)>,
+}
+
+/// Writes the recorded run as the logger would: time in ms, speed in km/h, distance in
+/// km, accelerations in g (wheelset 2's axis flipped), yaw rates in deg/s, with the
+/// faults; returns the path.
+fn write_logger(dir: &Path, name: &str, f: &Faults, seed: u64) -> PathBuf {
+    let (h, rows) = read_csv(recorded());
+    let cols = logger_columns();
+    let idx: Vec<usize> = cols.iter().map(|(c, _, _)| col(&h, c)).collect();
+    let (it, iv, id) = (
+        col(&h, "time_s"),
+        col(&h, "speed_mps"),
+        col(&h, "distance_m"),
+    );
+    let stuck = f
+        .stuck
+        .map(|(c, t)| (cols.iter().position(|x| x.0 == c).unwrap(), t));
+    let dt = 0.005;
+    let mut rng = Rng(seed);
+    let mut out = String::from("t_ms,v_kmh,odo_km,status");
+    for (_, l, _) in &cols {
+        out.push(',');
+        out.push_str(l);
+    }
+    out.push('\n');
+    let mut held = f64::NAN;
+    for (k, r) in rows.iter().enumerate() {
+        let u = rng.uniform();
+        let jitter = (2.0 * rng.uniform() - 1.0) * f.jitter * dt;
+        if k > 2 && u < f.drop {
+            continue;
+        }
+        let t: f64 = r[it].parse().unwrap();
+        let v: f64 = r[iv].parse().unwrap();
+        let d: f64 = r[id].parse().unwrap();
+        out.push_str(&format!(
+            "{:.4},{},{},OK",
+            (t + jitter) * 1e3,
+            v * 3.6,
+            d / 1e3
+        ));
+        for (j, ((_, _, factor), &i)) in cols.iter().zip(&idx).enumerate() {
+            let mut x: f64 = r[i].parse::<f64>().unwrap() * factor;
+            if let Some((js, ts)) = stuck
+                && js == j
+                && t >= ts
+            {
+                if held.is_nan() {
+                    held = x;
+                }
+                x = held;
+            }
+            out.push_str(&format!(",{x}"));
+        }
+        out.push('\n');
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+/// Share of the adhesion CSV's rows after 10 s whose condition is the truth of the
+/// leading wheelset at the nearest sample of the recorded run.
+fn accuracy(adhesion: &Path) -> f64 {
+    let (th, trows) = read_csv(recorded());
+    let truth = col(&th, "ws1_adhesion_true");
+    let (ah, arows) = read_csv(adhesion);
+    let (at, ac) = (col(&ah, "time_s"), col(&ah, "condition"));
+    let (mut n, mut right) = (0u64, 0u64);
+    for r in &arows {
+        let t: f64 = r[at].parse().unwrap();
+        if t < 10.0 {
+            continue;
+        }
+        let k = (t / 0.005).round() as usize;
+        n += 1;
+        right += u64::from(trows[k][truth] == r[ac]);
+    }
+    assert!(n > 20_000, "{n} rows scored");
+    right as f64 / n as f64
+}
+
+#[test]
+fn a_logger_file_classifies_like_the_clean_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let clean = d.join("clean.adhesion.csv");
+    ok(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "-q",
+        "--output",
+        s(&clean),
+    ]);
+    let logger = write_logger(
+        d,
+        "logger.csv",
+        &Faults {
+            jitter: 0.03,
+            drop: 0.01,
+            stuck: Some(("bogie1_yaw_rate_radps", 60.0)),
+        },
+        15,
+    );
+    let out = d.join("logger.adhesion.csv");
+    let map = repo("fixtures/sensor-maps/logger.toml");
+    let err = ok(&[
+        "classify",
+        "--input",
+        s(&logger),
+        "--sensor-map",
+        s(&map),
+        "--output",
+        s(&out),
+    ]);
+    // The dead sensor is found and named (its own column), within the stuck test's
+    // window (1 s) after it stuck at 60 s; the filled rows are reported.
+    assert!(
+        err.contains("warning:") && err.contains("sensor 'GZ_B1' stuck at"),
+        "{err}"
+    );
+    assert!(err.contains("missing samples filled with NaN"), "{err}");
+    let (a_clean, a_logger) = (accuracy(&clean), accuracy(&out));
+    eprintln!("accuracy clean {a_clean:.4}, logger {a_logger:.4}");
+    assert!(
+        (a_clean - a_logger).abs() <= 0.01,
+        "clean {a_clean:.4} vs logger {a_logger:.4}: more than 1 point apart"
+    );
+    // Every sample of the run is there (dropped rows filled): 160 s at 200 Hz.
+    let (_, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 32_000);
+}
