@@ -111,6 +111,8 @@ pub fn run(args: &RunArgs) -> Result<()> {
             min_alarm_s: args.min_alarm,
         },
         r2_settle_s: args.score_settle,
+        sensor_layout: estimator::SensorLayout::all(),
+        layouts: Vec::new(),
     };
     let build_s = started.elapsed().as_secs_f64();
     let started = std::time::Instant::now();

@@ -45,6 +45,12 @@ pub struct SweepArgs {
     /// deficiency ≤ 150 mm, clothoid transitions; `vehicle_dynamics::random_route`).
     #[arg(long, value_delimiter = ',', default_value = "straight", value_parser = adhesion::scenarios::Route::from_name)]
     pub routes: Vec<Route>,
+    /// Sensor layouts the chain runs on (comma separated): full, no-body, no-bogie,
+    /// no-bogie-gyros, wheelsets-only, no-ws1-gyro, no-wheelset-gyros, or
+    /// without:KEY+KEY (keys as in a sensor map, e.g. without:ws2_yaw_rate+body_acc_lat);
+    /// the simulated sensors outside a layout are absent (docs/classify.md "Sensor layouts").
+    #[arg(long, value_delimiter = ',', default_value = "full", value_parser = adhesion::sensor_map::NamedLayout::parse)]
+    pub sensor_layouts: Vec<adhesion::sensor_map::NamedLayout>,
     /// Duration of each case [s], (0, 3600].
     #[arg(long, default_value = "30", value_parser = crate::args::float_above(0.0, 3600.0, "s"))]
     pub duration: f64,
@@ -116,6 +122,7 @@ fn plan(a: &SweepArgs) -> SweepPlan {
         irregularity_levels: a.irregularity_levels.clone(),
         sensor_presets: a.sensor_presets.clone(),
         routes: a.routes.clone(),
+        sensor_layouts: a.sensor_layouts.clone(),
         duration_s: a.duration,
     }
 }
@@ -139,6 +146,7 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
     let header = layout.header();
     let (file, done) = adhesion::io::open_summary(&a.output, a.resume, &header, &mine)?;
     let todo = &mine[done..];
+    let calibration_classes = calibration.classes.clone();
     let setup = ChainSetup {
         gains: adhesion::design::bundled_design(a.fixed_prior, DT_S)?,
         calibration,
@@ -152,6 +160,14 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
             min_alarm_s: a.min_alarm,
         },
         r2_settle_s: a.score_settle,
+        sensor_layout: estimator::SensorLayout::all(),
+        layouts: adhesion::sweep::layout_setups(
+            &a.sensor_layouts,
+            a.fixed_prior,
+            DT_S,
+            &calibration_classes,
+            !a.classify.no_imm,
+        )?,
     };
     let mut w = std::io::BufWriter::new(file);
     let bar = if a.quiet || !std::io::IsTerminal::is_terminal(&std::io::stderr()) {

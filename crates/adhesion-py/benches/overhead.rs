@@ -64,6 +64,8 @@ fn run_chain() -> adhesion::Result<usize> {
         feed: Feed::default(),
         evaluate: fusion::EvaluateParams::default(),
         r2_settle_s: adhesion::scores::DEFAULT_R2_SETTLE_S,
+        sensor_layout: estimator::SensorLayout::all(),
+        layouts: Vec::new(),
     };
     let mut rec = ChainRecorder::new(&cal.classes);
     setup.run_observed(&sim, sc, &mut rec)?;

@@ -803,6 +803,8 @@ fn run_chain<'py>(
                     feed: Feed::default(),
                     evaluate,
                     r2_settle_s,
+                    sensor_layout: estimator::SensorLayout::all(),
+                    layouts: Vec::new(),
                 };
                 let mut rec = batch::ChainRecorder::new(&cal.classes);
                 let outcome = setup.run_observed(&sim, sc, &mut rec)?;

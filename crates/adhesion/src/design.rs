@@ -14,12 +14,24 @@ use vehicle_dynamics::Vehicle;
 /// # Errors
 /// A sample rate outside 10–2000 Hz; a design the estimator refuses.
 pub fn bundled_design(fixed_prior: bool, dt_s: f64) -> Result<EstimatorDesign> {
+    bundled_design_for(fixed_prior, dt_s, &SensorLayout::all())
+}
+
+/// As [`bundled_design`] for the sensors of `layout` ([`design_for`]).
+///
+/// # Errors
+/// As [`bundled_design`]; an unobservable layout.
+pub fn bundled_design_for(
+    fixed_prior: bool,
+    dt_s: f64,
+    layout: &SensorLayout,
+) -> Result<EstimatorDesign> {
     let prior = if fixed_prior {
         PriorChoice::Fixed
     } else {
         PriorChoice::Bundled
     };
-    design(&Vehicle::mk3(), &bundled_tuning(dt_s)?, prior)
+    design_for(&Vehicle::mk3(), &bundled_tuning(dt_s)?, prior, layout)
 }
 
 /// The design of `vehicle` with `tuning` and `prior`, for the default sensor layout.
@@ -142,5 +154,32 @@ impl EstimatorOptions {
         };
         let prior = PriorChoice::resolve(requested, self.tuning.is_some(), have_speed);
         design_for(&v, &t, prior, layout)
+    }
+}
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// Without any gyro the body's yaw (a free integrator) is invisible: the estimator's
+    /// PBH check refuses, and the message names the sensors missing before the reason.
+    #[test]
+    fn an_unobservable_layout_is_refused_naming_the_missing_sensors() {
+        let v = Vehicle::mk3();
+        let t = bundled_tuning(0.005).unwrap();
+        let accs = SensorLayout::from_mask(std::array::from_fn(|k| !estimator::design::is_gyro(k)));
+        let e = design_for(&v, &t, PriorChoice::Fixed, &accs).unwrap_err();
+        let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+        assert!(
+            chain[0].contains("cannot be estimated without ws1_yaw_rate, ws2_yaw_rate")
+                && chain[0].contains("body_yaw_rate"),
+            "{chain:?}"
+        );
+        assert!(chain[1].contains("not detectable"), "{chain:?}");
+        // Every named layout of the layout study can be designed.
+        for n in crate::sensor_map::NamedLayout::NAMES {
+            let l = crate::sensor_map::NamedLayout::parse(n).unwrap().layout();
+            design_for(&v, &t, PriorChoice::Fixed, &l).unwrap();
+        }
     }
 }

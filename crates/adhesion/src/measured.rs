@@ -580,3 +580,166 @@ fn cell(r: &ColumnReader, i: usize) -> Result<f64> {
     r.numbers_at(&[i], &mut v)?;
     Ok(v[0])
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// A sensor CSV in the toolkit's layout: `n` rows at 200 Hz of a seeded noisy
+    /// signal, rows in `drop` left out, times shifted by `shift(k)`, sensor 3 NaN from
+    /// row `nan_from`.
+    fn csv(n: usize, drop: &[usize], shift: impl Fn(usize) -> f64, nan_from: usize) -> String {
+        let mut s = String::from("time_s,speed_mps");
+        for c in vehicle_dynamics::sensor_column_names() {
+            s.push(',');
+            s.push_str(&c);
+        }
+        s.push('\n');
+        let mut x: u64 = 7;
+        for k in 0..n {
+            if drop.contains(&k) {
+                continue;
+            }
+            s.push_str(&format!("{},30", k as f64 * 0.005 + shift(k)));
+            for j in 0..N_SENSORS {
+                x = x
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let v = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.01;
+                if j == 3 && k >= nan_from {
+                    s.push(',');
+                } else {
+                    s.push_str(&format!(",{v}"));
+                }
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    fn input(text: String) -> MeasuredInput {
+        let r = ColumnReader::from_reader(
+            Box::new(std::io::Cursor::new(text.into_bytes())),
+            "mem.csv".into(),
+            &[],
+        )
+        .unwrap();
+        MeasuredInput::new(r, &MeasuredOptions::default(), &[]).unwrap()
+    }
+
+    /// Counts (rows, filled rows, restarts, faults) and the times of the rows.
+    fn drain(m: &mut MeasuredInput) -> (usize, usize, usize, Vec<(u64, SensorLayout)>, Vec<f64>) {
+        let (mut rows, mut filled, mut restarts) = (0, 0, 0);
+        let mut faults = Vec::new();
+        let mut times = Vec::new();
+        while let Some(step) = m.next_step().unwrap() {
+            match step {
+                Step::Row(r) => {
+                    rows += 1;
+                    if r.filled {
+                        filled += 1;
+                        assert!(r.sensors.iter().all(|v| v.is_nan()));
+                        assert_eq!(r.speed_mps, 30.0);
+                    }
+                    times.push(r.time_s);
+                }
+                Step::Restart { .. } => restarts += 1,
+                Step::Fault { line, layout, .. } => faults.push((line, layout)),
+            }
+        }
+        (rows, filled, restarts, faults, times)
+    }
+
+    #[test]
+    fn clean_rows_pass_unchanged_with_their_own_times() {
+        let mut m = input(csv(500, &[], |_| 0.0, usize::MAX));
+        assert_eq!(m.dt_s(), 0.005);
+        let (rows, filled, restarts, faults, times) = drain(&mut m);
+        assert_eq!((rows, filled, restarts, faults.len()), (500, 0, 0, 0));
+        for (k, t) in times.iter().enumerate() {
+            assert_eq!(*t, k as f64 * 0.005);
+        }
+    }
+
+    #[test]
+    fn dropped_rows_are_filled_at_their_slots_and_jitter_is_kept() {
+        // Three single drops and a run of 5; ±2 % jitter on every row but the first.
+        let drop = [10, 50, 51, 200, 300, 301, 302, 303, 304];
+        let jitter = |k: usize| {
+            if k == 0 {
+                0.0
+            } else {
+                0.0001 * if k.is_multiple_of(2) { 1.0 } else { -1.0 }
+            }
+        };
+        let mut m = input(csv(1000, &drop, jitter, usize::MAX));
+        let (rows, filled, restarts, _, times) = drain(&mut m);
+        assert_eq!((rows, filled, restarts), (1000, drop.len(), 0));
+        // Filled samples lie on the grid (within the clock fit's error), real rows keep
+        // their own (jittered) times.
+        for (k, t) in times.iter().enumerate() {
+            let (want, tol) = if drop.contains(&k) {
+                (k as f64 * 0.005, 1e-4)
+            } else {
+                (k as f64 * 0.005 + jitter(k), 1e-12)
+            };
+            assert!((t - want).abs() <= tol, "{k}: {t}");
+        }
+        assert_eq!(m.report().timing.filled, drop.len() as u64);
+    }
+
+    #[test]
+    fn a_long_gap_restarts_and_a_nan_stream_faults_its_sensor() {
+        // 1 s without rows (longer than max_fill 0.5 s) at row 400.
+        let gap: Vec<usize> = (400..600).collect();
+        let mut m = input(csv(1200, &gap, |_| 0.0, 800));
+        let (rows, filled, restarts, faults, _) = drain(&mut m);
+        assert_eq!((rows, filled, restarts), (1000, 0, 1));
+        // Sensor 3 NaN from row 800 (line 602: 200 rows dropped, one header line):
+        // faulted at its 200th NaN (the NaN-stream window, 1 s), the layout without it.
+        assert_eq!(faults.len(), 1, "{faults:?}");
+        let (line, layout) = faults[0];
+        assert_eq!(line, 801);
+        assert!(!layout.is_enabled(3) && layout.is_enabled(2));
+        assert_eq!(m.report().faults.len(), 1);
+        assert!(
+            m.report().faults[0].contains("ws4_acc_lat"),
+            "{:?}",
+            m.report().faults
+        );
+    }
+
+    #[test]
+    fn resampling_puts_non_uniform_rows_on_the_grid() {
+        // Rows every 4 or 6 ms (mean 5 ms), resampled to 200 Hz.
+        let mut t = 0.0;
+        let times: Vec<f64> = (0..800)
+            .map(|k| {
+                let v = t;
+                t += if k % 2 == 0 { 0.004 } else { 0.006 };
+                v
+            })
+            .collect();
+        let text = csv(800, &[], |k| times[k] - k as f64 * 0.005, usize::MAX);
+        let r = ColumnReader::from_reader(
+            Box::new(std::io::Cursor::new(text.into_bytes())),
+            "mem.csv".into(),
+            &[],
+        )
+        .unwrap();
+        let opts = MeasuredOptions {
+            resample: Some(ResampleParams::new(200.0)),
+            ..MeasuredOptions::default()
+        };
+        let mut m = MeasuredInput::new(r, &opts, &[]).unwrap();
+        assert_eq!(m.dt_s(), 0.005);
+        let (rows, filled, restarts, faults, out) = drain(&mut m);
+        assert_eq!((filled, restarts, faults.len()), (0, 0, 0));
+        // The span 3.996 s at 200 Hz, less the filter delay at the end.
+        assert!((790..=800).contains(&rows), "{rows}");
+        for (k, t) in out.iter().enumerate() {
+            assert!((t - k as f64 * 0.005).abs() < 1e-9, "{k}: {t}");
+        }
+    }
+}

@@ -561,6 +561,90 @@ impl BoundSensorMap {
     }
 }
 
+/// A sensor layout with its name, for studies (`sweep --sensor-layouts`): the layouts of
+/// docs/classify.md's table by name, or any subset as `without:KEY+KEY` ([`SENSOR_KEYS`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NamedLayout {
+    name: String,
+    layout: SensorLayout,
+}
+
+impl NamedLayout {
+    /// The named layouts: `full`; `no-body` (no body accelerometer and gyro); `no-bogie`
+    /// (no bogie sensors); `no-bogie-gyros`; `wheelsets-only`; `no-ws1-gyro` (the
+    /// leading wheelset's gyro failed); `no-wheelset-gyros`.
+    pub const NAMES: [&'static str; 7] = [
+        "full",
+        "no-body",
+        "no-bogie",
+        "no-bogie-gyros",
+        "wheelsets-only",
+        "no-ws1-gyro",
+        "no-wheelset-gyros",
+    ];
+
+    /// Every sensor.
+    pub fn full() -> Self {
+        Self {
+            name: "full".into(),
+            layout: SensorLayout::all(),
+        }
+    }
+
+    /// Parses a name of [`NamedLayout::NAMES`] or `without:KEY+KEY…`.
+    ///
+    /// # Errors
+    /// An unknown name or sensor key (the accepted ones listed).
+    pub fn parse(s: &str) -> Result<Self> {
+        let s = s.trim();
+        let all = SensorLayout::all();
+        let without = |keys: &[usize]| keys.iter().fold(all, |l, &k| l.without(k));
+        let layout = match s {
+            "full" => all,
+            "no-body" => without(&[12, 13]),
+            "no-bogie" => without(&[8, 9, 10, 11]),
+            "no-bogie-gyros" => without(&[10, 11]),
+            "wheelsets-only" => SensorLayout::wheelsets_only(),
+            "no-ws1-gyro" => without(&[4]),
+            "no-wheelset-gyros" => all.without_wheelset_gyros(),
+            _ => match s.strip_prefix("without:") {
+                Some(list) => {
+                    let mut l = all;
+                    for key in list.split('+') {
+                        let Some(k) = SENSOR_KEYS.iter().position(|x| *x == key.trim()) else {
+                            bail!(
+                                "sensor layout '{s}': unknown sensor '{key}' (the sensors: {})",
+                                SENSOR_KEYS.join(", ")
+                            );
+                        };
+                        l = l.without(k);
+                    }
+                    l
+                }
+                None => bail!(
+                    "unknown sensor layout '{s}' (accepted: {}, or without:KEY+KEY with the sensors {})",
+                    Self::NAMES.join(", "),
+                    SENSOR_KEYS.join(", ")
+                ),
+            },
+        };
+        Ok(Self {
+            name: s.to_string(),
+            layout,
+        })
+    }
+
+    /// The name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The layout.
+    pub fn layout(&self) -> SensorLayout {
+        self.layout
+    }
+}
+
 /// The names of the sensors a mask leaves out, for messages.
 pub fn absent_sensor_names(layout: &SensorLayout) -> Vec<&'static str> {
     (0..N_SENSORS)
@@ -592,6 +676,31 @@ mod tests {
                 names[k].ends_with("_radps")
             );
         }
+    }
+
+    #[test]
+    fn named_layouts_leave_out_what_they_say() {
+        for n in NamedLayout::NAMES {
+            NamedLayout::parse(n).unwrap();
+        }
+        let l = NamedLayout::parse("no-ws1-gyro").unwrap().layout();
+        assert_eq!(absent_sensor_names(&l), ["ws1_yaw_rate"]);
+        let l = NamedLayout::parse("no-body").unwrap().layout();
+        assert_eq!(absent_sensor_names(&l), ["body_acc_lat", "body_yaw_rate"]);
+        let l = NamedLayout::parse("without:ws2_acc_lat+bogie2_yaw_rate")
+            .unwrap()
+            .layout();
+        assert_eq!(absent_sensor_names(&l), ["ws2_acc_lat", "bogie2_yaw_rate"]);
+        assert_eq!(
+            NamedLayout::parse("wheelsets-only").unwrap().layout(),
+            SensorLayout::wheelsets_only()
+        );
+        let e = NamedLayout::parse("no-wheels").unwrap_err().to_string();
+        assert!(e.contains("accepted: full, no-body"), "{e}");
+        let e = NamedLayout::parse("without:ws9_acc_lat")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown sensor 'ws9_acc_lat'"), "{e}");
     }
 
     #[test]

@@ -318,6 +318,7 @@ impl SweepSummary {
             ("irregularity_level", "irregularity level (ERRI B176)"),
             ("sensor_preset", "sensor errors"),
             ("route", "route"),
+            ("sensor_layout", "sensor layout"),
         ] {
             // Older summaries lack the later descriptor columns.
             if !self.headers.iter().any(|h| h == key) {
@@ -334,7 +335,10 @@ impl SweepSummary {
                 (Ok(a), Ok(b)) => a.total_cmp(&b),
                 _ => x.cmp(y),
             });
-            let optional = matches!(key, "irregularity_level" | "sensor_preset" | "route");
+            let optional = matches!(
+                key,
+                "irregularity_level" | "sensor_preset" | "route" | "sensor_layout"
+            );
             if optional && groups.len() < 2 {
                 continue;
             }
@@ -352,8 +356,81 @@ impl SweepSummary {
                 let _ = writeln!(s);
             }
         }
+        self.write_layouts(&mut s, low_classes);
         self.write_changes(&mut s, low_classes);
         s
+    }
+
+    /// With several sensor layouts: per layout, the fused accuracy, the low-adhesion
+    /// alarm's entries and false alarms, and the estimator's R² (median over the cases
+    /// of the mean over the wheelsets, lateral forces and yaw torques).
+    fn write_layouts(&self, s: &mut String, low_classes: &[String]) {
+        let key = "sensor_layout";
+        if !self.headers.iter().any(|h| h == key) {
+            return;
+        }
+        let mut groups: Vec<String> = Vec::new();
+        for row in &self.rows {
+            let g = row.text(key).to_string();
+            if !groups.contains(&g) {
+                groups.push(g);
+            }
+        }
+        if groups.len() < 2 {
+            return;
+        }
+        let highs: Vec<&str> = self
+            .classes
+            .iter()
+            .filter(|c| !low_classes.contains(c))
+            .map(String::as_str)
+            .collect();
+        let _ = writeln!(
+            s,
+            "\n| sensor layout | 4-class accuracy | low-adhesion entries detected | false low alarms on {} | R² lateral force | R² yaw torque |",
+            prose(&highs, "/")
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for g in &groups {
+            let rows: Vec<&Row> = self.rows.iter().filter(|r| r.text(key) == g).collect();
+            let sum = |k: &str| {
+                rows.iter()
+                    .map(|r| r.num(k))
+                    .filter(|v| v.is_finite())
+                    .sum::<f64>()
+            };
+            let r2 = |stem: &str| {
+                finite_median(rows.iter().map(|r| {
+                    (1..=4)
+                        .map(|i| r.num(&format!("r2_ws{i}_{stem}")))
+                        .sum::<f64>()
+                        / 4.0
+                }))
+            };
+            let patches: Vec<&&Row> = rows
+                .iter()
+                .filter(|r| r.text("condition") == "patches")
+                .collect();
+            let detected: f64 = patches
+                .iter()
+                .map(|r| r.num("low_alarm_detected"))
+                .filter(|v| v.is_finite())
+                .sum();
+            let entries: f64 = patches
+                .iter()
+                .map(|r| r.num("low_alarm_changes"))
+                .filter(|v| v.is_finite())
+                .sum();
+            let _ = writeln!(
+                s,
+                "| {g} | {} | {detected:.0} of {entries:.0} | {:.0} over {:.1} km | {:.3} | {:.3} |",
+                pct(self.weighted("accuracy", |r| r.text(key) == g)),
+                sum("low_alarm_false_alarms"),
+                sum("low_alarm_exposure_km"),
+                r2("force_lat"),
+                r2("torque_yaw")
+            );
+        }
     }
 
     /// The tables of changes of condition, false alarms and the low-adhesion alarm.

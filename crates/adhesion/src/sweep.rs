@@ -17,6 +17,8 @@ use crate::io::{Output, OutputTarget};
 use crate::scenarios::{CaseSpec, Route};
 use crate::schema::{case_output_header, channel_names, format_adhesion_row};
 use crate::scores::{Outcome, Scorer, sample_truth};
+use crate::sensor_map::NamedLayout;
+use estimator::SensorLayout;
 use fusion::calibration::Method;
 use fusion::{Calibration, EvaluateParams, Evaluation, ModeModels};
 use rayon::prelude::*;
@@ -44,6 +46,8 @@ pub struct SweepPlan {
     pub sensor_presets: Vec<SensorPreset>,
     /// Routes.
     pub routes: Vec<Route>,
+    /// Sensor layouts the chain runs on (the sensors outside a layout are absent).
+    pub sensor_layouts: Vec<NamedLayout>,
     /// Duration of each case \[s\].
     pub duration_s: f64,
 }
@@ -55,12 +59,14 @@ pub struct Case {
     pub index: usize,
     /// The run.
     pub spec: CaseSpec,
+    /// The sensors the chain reads.
+    pub sensor_layout: NamedLayout,
 }
 
 impl Case {
     /// The summary columns that identify the case, with the values its row holds (the
     /// row writer and the `--resume` check both use them).
-    pub fn key_cells(&self) -> [(&'static str, String); 9] {
+    pub fn key_cells(&self) -> [(&'static str, String); 10] {
         let c = &self.spec;
         [
             ("case", self.index.to_string()),
@@ -75,6 +81,7 @@ impl Case {
             ),
             ("sensor_preset", c.sensor_preset.name().to_string()),
             ("route", c.route.name().to_string()),
+            ("sensor_layout", self.sensor_layout.name().to_string()),
         ]
     }
 }
@@ -101,30 +108,33 @@ impl SweepPlan {
         Ok(())
     }
 
-    /// The grid, in case order (with one route, one preset and one level, the order of
-    /// the grid before these axes existed).
+    /// The grid, in case order (with one layout, one route, one preset and one level,
+    /// the order of the grid before these axes existed).
     pub fn cases(&self) -> Vec<Case> {
         let mut out = Vec::new();
-        for &route in &self.routes {
-            for &sensor_preset in &self.sensor_presets {
-                for &irregularity_level in &self.irregularity_levels {
-                    for c in &self.conditions {
-                        for &irregularity_scale in &self.irregularity_scales {
-                            for &speed_mps in &self.speeds_mps {
-                                for &seed in &self.seeds {
-                                    out.push(Case {
-                                        index: out.len(),
-                                        spec: CaseSpec {
-                                            condition: c.trim().to_string(),
-                                            irregularity_scale,
-                                            irregularity_level,
-                                            speed_mps,
-                                            seed,
-                                            sensor_preset,
-                                            route,
-                                            duration_s: self.duration_s,
-                                        },
-                                    });
+        for sensor_layout in &self.sensor_layouts {
+            for &route in &self.routes {
+                for &sensor_preset in &self.sensor_presets {
+                    for &irregularity_level in &self.irregularity_levels {
+                        for c in &self.conditions {
+                            for &irregularity_scale in &self.irregularity_scales {
+                                for &speed_mps in &self.speeds_mps {
+                                    for &seed in &self.seeds {
+                                        out.push(Case {
+                                            index: out.len(),
+                                            spec: CaseSpec {
+                                                condition: c.trim().to_string(),
+                                                irregularity_scale,
+                                                irregularity_level,
+                                                speed_mps,
+                                                seed,
+                                                sensor_preset,
+                                                route,
+                                                duration_s: self.duration_s,
+                                            },
+                                            sensor_layout: sensor_layout.clone(),
+                                        });
+                                    }
                                 }
                             }
                         }
@@ -153,9 +163,85 @@ pub struct ChainSetup {
     pub evaluate: EvaluateParams,
     /// Settling time of the estimator's R² \[s\].
     pub r2_settle_s: f64,
+    /// The sensors the chain reads (all by default).
+    pub sensor_layout: SensorLayout,
+    /// The estimator and mode models of the sensor layouts other than the full one
+    /// (a sweep over `--sensor-layouts`; empty otherwise).
+    pub layouts: Vec<LayoutSetup>,
+}
+
+/// The estimator and the mode models of one sensor layout of a sweep.
+#[derive(Clone)]
+pub struct LayoutSetup {
+    /// The layout.
+    pub layout: NamedLayout,
+    /// Estimator gains built for it.
+    pub gains: EstimatorDesign,
+    /// Mode models built for it (None: no IMM/bank, or they cannot be built for it).
+    pub modes: Option<Arc<ModeModels>>,
+}
+
+/// The set-ups of the bundled vehicle's chain for `layouts` other than the full one (the
+/// full one is the sweep's own): the bundled estimator design for each layout and, with
+/// `imm`, the mode models for `classes` (none for a layout they cannot be built for: the
+/// IMM and the bank are then left out, as `classify` does).
+///
+/// # Errors
+/// A layout the estimator cannot work with (named with the sensors it lacks).
+pub fn layout_setups(
+    layouts: &[NamedLayout],
+    fixed_prior: bool,
+    dt_s: f64,
+    classes: &[String],
+    imm: bool,
+) -> Result<Vec<LayoutSetup>> {
+    let vehicle = vehicle_dynamics::Vehicle::mk3();
+    let mut out = Vec::new();
+    for l in layouts {
+        if l.layout() == SensorLayout::all() {
+            continue;
+        }
+        let gains = crate::design::bundled_design_for(fixed_prior, dt_s, &l.layout())
+            .with_context(|| format!("sensor layout '{}'", l.name()))?;
+        let modes = if imm {
+            crate::chain::mode_models_for(classes, &vehicle, dt_s, &l.layout()).ok()
+        } else {
+            None
+        };
+        out.push(LayoutSetup {
+            layout: l.clone(),
+            gains,
+            modes,
+        });
+    }
+    Ok(out)
 }
 
 impl ChainSetup {
+    /// The setup of a case's sensor layout: this one for `full`, else the matching
+    /// entry of [`ChainSetup::layouts`].
+    ///
+    /// # Errors
+    /// A layout the setup was not built for.
+    pub fn for_layout(&self, layout: &NamedLayout) -> Result<std::borrow::Cow<'_, ChainSetup>> {
+        if layout.layout() == SensorLayout::all() {
+            return Ok(std::borrow::Cow::Borrowed(self));
+        }
+        let Some(l) = self.layouts.iter().find(|l| l.layout == *layout) else {
+            bail!(
+                "sensor layout '{}' has no estimator in this sweep's set-up (a bug)",
+                layout.name()
+            );
+        };
+        Ok(std::borrow::Cow::Owned(ChainSetup {
+            gains: l.gains.clone(),
+            modes: l.modes.clone(),
+            layouts: Vec::new(),
+            sensor_layout: l.layout.layout(),
+            ..self.clone()
+        }))
+    }
+
     /// Simulates `sim`, runs the one chain on its sensor readings (sample by sample,
     /// nothing stored) and scores it against the truth; with `rows`, also writes the
     /// per-sample adhesion CSV (plus `truth_ws1`). The scenario's condition names must
@@ -181,12 +267,13 @@ impl ChainSetup {
     ) -> Result<Outcome> {
         let scenario_names = &scenario.adhesion.names;
         let dt = 1.0 / scenario.sample_rate_hz;
-        let mut chain = Chain::classifying(
+        let mut chain = Chain::classifying_for(
             self.gains.filter(),
             self.calibration.clone(),
             dt,
             self.track,
             self.modes.clone(),
+            self.sensor_layout,
         )?;
         let used = chain
             .classifier()
@@ -290,7 +377,12 @@ pub struct SummaryLayout {
 }
 
 /// Case descriptors written just before `run_time_s`.
-const EXTRA_CASE_COLUMNS: [&str; 3] = ["irregularity_level", "sensor_preset", "route"];
+const EXTRA_CASE_COLUMNS: [&str; 4] = [
+    "irregularity_level",
+    "sensor_preset",
+    "route",
+    "sensor_layout",
+];
 
 /// The fused classification's summary fields in a sweep row (names of
 /// `Evaluation::summary`).
@@ -420,9 +512,10 @@ impl SummaryLayout {
             level,
             preset,
             route,
+            layout,
         ] = case.key_cells().map(|(_, v)| v);
         format!(
-            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{run_time_s:.3}\n"
+            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{layout},{run_time_s:.3}\n"
         )
     }
 }
@@ -441,6 +534,8 @@ pub fn chain_text(e: &Error) -> String {
 /// # Errors
 /// Whatever stops the case (it becomes the row's status).
 pub fn run_case(case: &Case, setup: &ChainSetup, case_outputs: Option<&Path>) -> Result<Outcome> {
+    let setup = setup.for_layout(&case.sensor_layout)?;
+    let setup = setup.as_ref();
     let resolved = crate::io::resolve_scenario(case.spec.scenario_file())?;
     let sim = Simulation::new(&resolved.scenario).context("simulation")?;
     let sc = &resolved.scenario;
@@ -663,23 +758,30 @@ mod tests {
             irregularity_levels: vec![IrregularityLevel::Low],
             sensor_presets: vec![SensorPreset::Ideal],
             routes: vec![Route::Straight],
+            sensor_layouts: vec![NamedLayout::full()],
             duration_s: 30.0,
         }
     }
 
-    /// The layout for the four bundled classes is the summary's published layout: 75
+    /// The layout for the four bundled classes is the summary's published layout: 76
     /// columns, the 16 confusion counts in truth-major order, the case descriptors last
     /// before the run time.
     #[test]
     fn the_summary_layout_follows_the_classes() {
         let four: Vec<String> = ["dry", "wet", "low", "very-low"].map(String::from).into();
         let c = SummaryLayout::new(&four).columns();
-        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 3 + 1);
+        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 4 + 1);
         assert_eq!(c[STATUS_COLUMN], "status");
         assert!(c.contains(&"n_very-low_as_wet".to_string()));
         assert_eq!(
-            &c[c.len() - 4..],
-            ["irregularity_level", "sensor_preset", "route", "run_time_s"]
+            &c[c.len() - 5..],
+            [
+                "irregularity_level",
+                "sensor_preset",
+                "route",
+                "sensor_layout",
+                "run_time_s"
+            ]
         );
         let two = SummaryLayout::new(&["a".into(), "b".into()]).columns();
         assert_eq!(c.len() - two.len(), 16 - 4);

@@ -149,6 +149,8 @@ fn the_example_classifies_the_main_job_like_run() {
             min_alarm_s: 1.0,
         },
         r2_settle_s: 2.0,
+        sensor_layout: estimator::SensorLayout::all(),
+        layouts: Vec::new(),
     };
     let o = setup.run(&Simulation::new(sc).unwrap(), sc, None).unwrap();
     let fused = o.fused.classes.accuracy();

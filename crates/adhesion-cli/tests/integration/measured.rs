@@ -259,3 +259,277 @@ fn a_logger_file_classifies_like_the_clean_file() {
     let (_, rows) = read_csv(&out);
     assert_eq!(rows.len(), 32_000);
 }
+
+/// The recorded run with only the columns `keep` (by toolkit name) and every row for
+/// which `row(k)` is true.
+fn subset(dir: &Path, name: &str, keep: &[String], row: impl Fn(usize) -> bool) -> PathBuf {
+    let (h, rows) = read_csv(recorded());
+    let idx: Vec<usize> = keep.iter().map(|c| col(&h, c)).collect();
+    let mut out = keep.join(",");
+    out.push('\n');
+    for (k, r) in rows.iter().enumerate() {
+        if !row(k) {
+            continue;
+        }
+        let cells: Vec<&str> = idx.iter().map(|&i| r[i].as_str()).collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+fn toolkit_columns() -> Vec<String> {
+    let mut c: Vec<String> = ["time_s", "distance_m", "speed_mps"]
+        .map(String::from)
+        .into();
+    for (t, _, _) in logger_columns() {
+        c.push(t);
+    }
+    c
+}
+
+/// A map of the toolkit's own column names for the sensors `keys`.
+fn identity_map(keys: &[&str]) -> String {
+    let mut m = String::from(
+        "[time]\ncolumn = \"time_s\"\n[speed]\ncolumn = \"speed_mps\"\n[distance]\ncolumn = \"distance_m\"\n[sensors]\n",
+    );
+    for k in keys {
+        let unit = if k.ends_with("acc_lat") {
+            "mps2"
+        } else {
+            "radps"
+        };
+        m.push_str(&format!("{k} = {{ column = \"{k}_{unit}\" }}\n"));
+    }
+    m
+}
+
+const ALL_KEYS: [&str; 14] = [
+    "ws1_acc_lat",
+    "ws2_acc_lat",
+    "ws3_acc_lat",
+    "ws4_acc_lat",
+    "ws1_yaw_rate",
+    "ws2_yaw_rate",
+    "ws3_yaw_rate",
+    "ws4_yaw_rate",
+    "bogie1_acc_lat",
+    "bogie2_acc_lat",
+    "bogie1_yaw_rate",
+    "bogie2_yaw_rate",
+    "body_acc_lat",
+    "body_yaw_rate",
+];
+
+#[test]
+fn absent_sensors_run_on_the_layout_present_and_say_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let map = d.join("no-body.toml");
+    std::fs::write(&map, identity_map(&ALL_KEYS[..12])).unwrap();
+    let out = d.join("no-body.adhesion.csv");
+    let err = ok(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "--sensor-map",
+        s(&map),
+        "--output",
+        s(&out),
+    ]);
+    assert!(
+        err.contains(
+            "sensors absent (not in the input or the sensor map): body_acc_lat, body_yaw_rate"
+        ),
+        "{err}"
+    );
+    let clean = d.join("clean.adhesion.csv");
+    ok(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "-q",
+        "--output",
+        s(&clean),
+    ]);
+    let (a, b) = (accuracy(&clean), accuracy(&out));
+    eprintln!("accuracy full {a:.4}, without body sensors {b:.4}");
+    // The bar of the logger acceptance (1 point): measured 0.03 point apart.
+    assert!((a - b).abs() <= 0.01, "{a} vs {b}");
+
+    // One wheelset gyro absent: the indicator sums run over the other three.
+    std::fs::write(
+        &map,
+        identity_map(
+            &ALL_KEYS
+                .iter()
+                .copied()
+                .filter(|k| *k != "ws3_yaw_rate")
+                .collect::<Vec<_>>(),
+        ),
+    )
+    .unwrap();
+    let err = ok(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "--sensor-map",
+        s(&map),
+        "--output",
+        s(&out),
+    ]);
+    assert!(
+        err.contains("sensors absent (not in the input or the sensor map): ws3_yaw_rate"),
+        "{err}"
+    );
+
+    // Accelerometers only: the estimator's observability check refuses, naming what is
+    // missing; no output is written.
+    std::fs::write(
+        &map,
+        identity_map(
+            &ALL_KEYS
+                .iter()
+                .copied()
+                .filter(|k| k.ends_with("acc_lat"))
+                .collect::<Vec<_>>(),
+        ),
+    )
+    .unwrap();
+    let gone = d.join("accs.adhesion.csv");
+    let err = fail(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "--sensor-map",
+        s(&map),
+        "--output",
+        s(&gone),
+    ]);
+    assert!(
+        err.contains("the creep forces cannot be estimated without ws1_yaw_rate")
+            && err.contains("not detectable"),
+        "{err}"
+    );
+    assert!(!gone.exists());
+}
+
+#[test]
+fn bad_sensor_maps_are_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.join("x.adhesion.csv");
+    let try_map = |text: &str| {
+        let map = d.join("m.toml");
+        std::fs::write(&map, text).unwrap();
+        let err = fail(&[
+            "classify",
+            "--input",
+            s(recorded()),
+            "--sensor-map",
+            s(&map),
+            "--output",
+            s(&out),
+        ]);
+        assert!(!out.exists(), "output written after: {err}");
+        err
+    };
+    let base = identity_map(&ALL_KEYS);
+    let e = try_map(&base.replace("body_yaw_rate =", "body_roll_rate ="));
+    assert!(
+        e.contains("sensors.body_roll_rate: unknown sensor") && e.contains("ws1_acc_lat,"),
+        "{e}"
+    );
+    let e = try_map(&base.replace(
+        "ws1_acc_lat = { column = \"ws1_acc_lat_mps2\" }",
+        "ws1_acc_lat = { column = \"ws1_acc_lat_mps2\", unit = \"furlong/s^2\" }",
+    ));
+    assert!(
+        e.contains("sensors.ws1_acc_lat.unit = \"furlong/s^2\"") && e.contains("accepted: m/s^2"),
+        "{e}"
+    );
+    let e = try_map(&base.replace("\"ws2_yaw_rate_radps\"", "\"GZ2\""));
+    assert!(
+        e.contains("maps ws2_yaw_rate to column 'GZ2', which the file does not have")
+            && e.contains("columns present: time_s"),
+        "{e}"
+    );
+    // A missing map file is named.
+    let e = fail(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "--sensor-map",
+        s(&d.join("none.toml")),
+        "--output",
+        s(&out),
+    ]);
+    assert!(e.contains("none.toml"), "{e}");
+}
+
+#[test]
+fn a_long_gap_restarts_the_filter_and_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // 2 s without rows at 50 s (longer than --max-fill 0.5 s).
+    let p = subset(d, "gap.csv", &toolkit_columns(), |k| {
+        !(10_000..10_400).contains(&k)
+    });
+    let out = d.join("gap.adhesion.csv");
+    let err = ok(&["classify", "--input", s(&p), "--output", s(&out)]);
+    assert!(
+        err.contains("0 missing samples filled with NaN, 1 filter restart(s) after long gaps"),
+        "{err}"
+    );
+    let (_, rows) = read_csv(&out);
+    assert_eq!(rows.len(), 32_000 - 400);
+    // With --max-fill 3 the same gap is filled instead.
+    let err = ok(&[
+        "classify",
+        "--input",
+        s(&p),
+        "--max-fill",
+        "3",
+        "--output",
+        s(&out),
+    ]);
+    assert!(
+        err.contains("400 missing samples filled with NaN, 0 filter restart(s)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn non_uniform_data_are_resampled() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Every third row missing: steps of 5 and 10 ms, 133 Hz on average.
+    let p = subset(d, "uneven.csv", &toolkit_columns(), |k| k % 3 != 2);
+    let out = d.join("uneven.adhesion.csv");
+    let err = ok(&[
+        "classify",
+        "--input",
+        s(&p),
+        "--resample",
+        "200",
+        "--output",
+        s(&out),
+    ]);
+    assert!(!err.contains("filled"), "{err}");
+    let clean = d.join("clean.adhesion.csv");
+    ok(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "-q",
+        "--output",
+        s(&clean),
+    ]);
+    let (a, b) = (accuracy(&clean), accuracy(&out));
+    eprintln!("accuracy 200 Hz {a:.4}, every third row missing and resampled {b:.4}");
+    // The same 1-point bar: measured 0.03 point apart (linear interpolation of a 5 ms
+    // hole loses little below the 20 Hz the chain uses).
+    assert!((a - b).abs() <= 0.01, "{a} vs {b}");
+}
