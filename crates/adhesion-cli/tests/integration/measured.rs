@@ -30,14 +30,6 @@ fn ok(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stderr).to_string()
 }
 
-fn fail(args: &[&str]) -> String {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(!out.status.success(), "{args:?} succeeded: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    err
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -306,22 +298,23 @@ fn identity_map(keys: &[&str]) -> String {
     m
 }
 
-const ALL_KEYS: [&str; 14] = [
-    "ws1_acc_lat",
-    "ws2_acc_lat",
-    "ws3_acc_lat",
-    "ws4_acc_lat",
-    "ws1_yaw_rate",
-    "ws2_yaw_rate",
-    "ws3_yaw_rate",
-    "ws4_yaw_rate",
-    "bogie1_acc_lat",
-    "bogie2_acc_lat",
-    "bogie1_yaw_rate",
-    "bogie2_yaw_rate",
-    "body_acc_lat",
-    "body_yaw_rate",
-];
+use adhesion::sensor_map::SENSOR_KEYS as ALL_KEYS;
+
+/// `classify` of the recorded run through `map` into `out`: (success, stderr).
+fn classify_mapped(map: &Path, out: &Path) -> (bool, String) {
+    let o = run(&[
+        "classify",
+        "--input",
+        s(recorded()),
+        "--sensor-map",
+        s(map),
+        "--output",
+        s(out),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!err.contains("panicked"), "{err}");
+    (o.status.success(), err)
+}
 
 #[test]
 fn absent_sensors_run_on_the_layout_present_and_say_so() {
@@ -330,15 +323,8 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
     let map = d.join("no-body.toml");
     std::fs::write(&map, identity_map(&ALL_KEYS[..12])).unwrap();
     let out = d.join("no-body.adhesion.csv");
-    let err = ok(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "--sensor-map",
-        s(&map),
-        "--output",
-        s(&out),
-    ]);
+    let (done, err) = classify_mapped(&map, &out);
+    assert!(done, "{err}");
     assert!(
         err.contains(
             "sensors absent (not in the input or the sensor map): body_acc_lat, body_yaw_rate"
@@ -371,15 +357,8 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
         ),
     )
     .unwrap();
-    let err = ok(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "--sensor-map",
-        s(&map),
-        "--output",
-        s(&out),
-    ]);
+    let (done, err) = classify_mapped(&map, &out);
+    assert!(done, "{err}");
     assert!(
         err.contains("sensors absent (not in the input or the sensor map): ws3_yaw_rate"),
         "{err}"
@@ -399,15 +378,8 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
     )
     .unwrap();
     let gone = d.join("accs.adhesion.csv");
-    let err = fail(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "--sensor-map",
-        s(&map),
-        "--output",
-        s(&gone),
-    ]);
+    let (done, err) = classify_mapped(&map, &gone);
+    assert!(!done, "{err}");
     assert!(
         err.contains("the creep forces cannot be estimated without ws1_yaw_rate")
             && err.contains("not detectable"),
@@ -424,15 +396,8 @@ fn bad_sensor_maps_are_refused_naming_the_field() {
     let try_map = |text: &str| {
         let map = d.join("m.toml");
         std::fs::write(&map, text).unwrap();
-        let err = fail(&[
-            "classify",
-            "--input",
-            s(recorded()),
-            "--sensor-map",
-            s(&map),
-            "--output",
-            s(&out),
-        ]);
+        let (done, err) = classify_mapped(&map, &out);
+        assert!(!done, "{err}");
         assert!(!out.exists(), "output written after: {err}");
         err
     };
@@ -457,15 +422,8 @@ fn bad_sensor_maps_are_refused_naming_the_field() {
         "{e}"
     );
     // A missing map file is named.
-    let e = fail(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "--sensor-map",
-        s(&d.join("none.toml")),
-        "--output",
-        s(&out),
-    ]);
+    let (done, e) = classify_mapped(&d.join("none.toml"), &out);
+    assert!(!done, "{e}");
     assert!(e.contains("none.toml"), "{e}");
 }
 
