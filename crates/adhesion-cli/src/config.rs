@@ -23,7 +23,7 @@ pub fn estimator_design(
     fixed_prior: bool,
     have_speed: bool,
     dt_s: f64,
-    layout: &estimator::SensorLayout,
+    sensors: &adhesion::sensor_map::SensorSet,
 ) -> Result<EstimatorDesign> {
     EstimatorOptions {
         vehicle: vehicle.map(Path::to_path_buf),
@@ -31,7 +31,7 @@ pub fn estimator_design(
         schedule: schedule.cloned(),
         fixed_prior,
     }
-    .design_for(have_speed, dt_s, layout)
+    .design_for(have_speed, dt_s, sensors)
 }
 
 /// The calibration (`--calibration`, default the bundled one) and, unless `--no-imm`, the

@@ -95,7 +95,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
         args.fixed_prior,
         true,
         dt,
-        &estimator::SensorLayout::all(),
+        &adhesion::sensor_map::SensorSet::all(),
     )?;
     let vehicle = vehicle_dynamics::Vehicle::new(sc.vehicle.clone()).context("vehicle")?;
     let started = std::time::Instant::now();

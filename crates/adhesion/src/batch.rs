@@ -462,8 +462,8 @@ mod tests {
             input: crate::measured::MeasuredOptions::default(),
         };
         let mut out = Vec::new();
-        crate::stream::classify_csv(reader, &mut out, &opts, &|dt, _, layout| {
-            crate::design::EstimatorOptions::default().design_for(true, dt, layout)
+        crate::stream::classify_csv(reader, &mut out, &opts, &|dt, _, sensors| {
+            crate::design::EstimatorOptions::default().design_for(true, dt, sensors)
         })
         .unwrap();
         let (header, cols) = csv_columns(std::str::from_utf8(&out).unwrap());

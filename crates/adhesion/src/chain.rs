@@ -34,12 +34,12 @@ use vehicle_dynamics::{Sample, Simulation, SimulationSummary, TrackProfile, Vehi
 /// A class that is not a preset condition (the tracker needs each class's creep slope);
 /// a model that cannot be built.
 pub fn mode_models(classes: &[String], vehicle: &Vehicle, dt_s: f64) -> Result<Arc<ModeModels>> {
-    mode_models_for(classes, vehicle, dt_s, &SensorLayout::all())
+    mode_models_for(classes, vehicle, dt_s, &crate::sensor_map::SensorSet::all())
 }
 
-/// As [`mode_models`] for the sensors of `layout` (a subset: the models are built for
+/// As [`mode_models`] for the sensors of `sensors` (a subset: the models are built for
 /// the sensors present, and the bank's innovation-energy cap, 3 per sensor, follows
-/// their number).
+/// their number; a sensor with its own noise is weighed by it).
 ///
 /// # Errors
 /// As [`mode_models`]; a layout with which the models cannot be built.
@@ -47,8 +47,9 @@ pub fn mode_models_for(
     classes: &[String],
     vehicle: &Vehicle,
     dt_s: f64,
-    layout: &SensorLayout,
+    sensors: &crate::sensor_map::SensorSet,
 ) -> Result<Arc<ModeModels>> {
+    let layout = &sensors.layout();
     let mut conditions = Vec::new();
     for c in classes {
         let p = contact_model::Preset::from_name(c).with_context(|| {
@@ -65,6 +66,8 @@ pub fn mode_models_for(
         // DEFAULT_ENERGY_CAP is 3·m for the 14 sensors (fusion::modes).
         config.energy_cap = 3.0 * layout.indices().len() as f64;
     }
+    let d = &mut config.design;
+    d.per_sensor_noise = sensors.per_sensor_noise(d.accel_noise_mps2, d.gyro_noise_radps);
     Ok(Arc::new(
         ModeModels::new(vehicle, &config).context("multiple-model tracker")?,
     ))

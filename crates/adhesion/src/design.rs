@@ -131,10 +131,11 @@ impl EstimatorOptions {
     /// A file that cannot be read or is invalid; a sample rate outside 10–2000 Hz; a
     /// design the estimator refuses.
     pub fn design(&self, have_speed: bool, dt_s: f64) -> Result<EstimatorDesign> {
-        self.design_for(have_speed, dt_s, &SensorLayout::all())
+        self.design_for(have_speed, dt_s, &crate::sensor_map::SensorSet::all())
     }
 
-    /// As [`EstimatorOptions::design`] for the sensors of `layout` ([`design_for`]).
+    /// As [`EstimatorOptions::design`] for the sensors of `sensors` ([`design_for`]),
+    /// each sensor with its own noise where `sensors` gives it (the tuning's otherwise).
     ///
     /// # Errors
     /// As [`EstimatorOptions::design`]; an unobservable layout.
@@ -142,10 +143,16 @@ impl EstimatorOptions {
         &self,
         have_speed: bool,
         dt_s: f64,
-        layout: &SensorLayout,
+        sensors: &crate::sensor_map::SensorSet,
     ) -> Result<EstimatorDesign> {
         let v = crate::io::load_vehicle(self.vehicle.as_deref())?;
-        let t = crate::io::load_tuning(self.tuning.as_deref(), dt_s)?;
+        let mut t = crate::io::load_tuning(self.tuning.as_deref(), dt_s)?;
+        if let Some(p) =
+            sensors.per_sensor_noise(t.sensors.accel_noise_mps2, t.sensors.gyro_noise_radps)
+        {
+            t.sensors.per_sensor = Some(p);
+        }
+        let layout = &sensors.layout();
         let requested = match (self.fixed_prior, &self.schedule) {
             (true, _) => Some(PriorChoice::Fixed),
             (false, Some(Some(p))) => Some(PriorChoice::Schedule(crate::io::load_schedule(p)?)),
@@ -181,5 +188,70 @@ mod tests {
             let l = crate::sensor_map::NamedLayout::parse(n).unwrap().layout();
             design_for(&v, &t, PriorChoice::Fixed, &l).unwrap();
         }
+    }
+
+    /// A sensor's own noise reaches the filter: the tuning's own value given per sensor
+    /// is the control (bit-identical estimates), ten times it changes them.
+    #[test]
+    fn a_sensors_own_noise_weighs_it() {
+        use crate::sensor_map::{SensorMap, SensorSet};
+        let text = |nd: f64| {
+            let mut m = String::from(
+                "[time]\ncolumn = \"time_s\"\n[speed]\ncolumn = \"speed_mps\"\n[sensors]\n",
+            );
+            for (k, key) in crate::sensor_map::SENSOR_KEYS.iter().enumerate() {
+                let col = &vehicle_dynamics::sensor_column_names()[k];
+                if k == 4 {
+                    m.push_str(&format!(
+                        "{key} = {{ column = \"{col}\", noise_density = {nd} }}\n"
+                    ));
+                } else {
+                    m.push_str(&format!("{key} = {{ column = \"{col}\" }}\n"));
+                }
+            }
+            m
+        };
+        let mut headers = vec!["time_s".to_string(), "speed_mps".to_string()];
+        headers.extend(vehicle_dynamics::sensor_column_names());
+        // The tuning's gyro noise 1e-3 rad/s rms per sample at 200 Hz is a density of
+        // 1e-3/√100 = 1e-4 rad/s/√Hz.
+        let set = |nd: f64| -> SensorSet {
+            SensorMap::from_toml(&text(nd), "m.toml")
+                .unwrap()
+                .bind(&headers, "x.csv")
+                .unwrap()
+                .sensor_set(0.005)
+        };
+        let run = |s: &SensorSet| -> Vec<f64> {
+            let d = EstimatorOptions::default()
+                .design_for(true, 0.005, s)
+                .unwrap();
+            let mut f = d.filter();
+            let mut out = Vec::new();
+            for k in 0..400 {
+                let x: [f64; 14] = std::array::from_fn(|j| ((k * 7 + j * 13) % 17) as f64 * 1e-3);
+                out.extend(f.update(&x, 30.0).channels());
+            }
+            out
+        };
+        let plain = run(&SensorSet::all());
+        let own = set(1e-4);
+        assert!((own.noise_rms()[4].unwrap() - 1e-3).abs() < 1e-18);
+        let same = run(&own);
+        let max = plain
+            .iter()
+            .zip(&same)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let scale = plain.iter().map(|a| a.abs()).fold(0.0, f64::max);
+        // The same R up to the last bit of 1e-4·√100: estimates equal to rounding.
+        assert!(max <= 1e-9 * scale, "{max} vs {scale}");
+        let noisy = run(&set(1e-3));
+        let diff = plain
+            .iter()
+            .zip(&noisy)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(diff > 1e-3 * scale, "{diff} vs {scale}");
     }
 }

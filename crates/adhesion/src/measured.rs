@@ -17,7 +17,7 @@ use crate::health::{HealthParams, SensorFault, SensorHealth};
 use crate::input::magnitude_limit;
 use crate::io::ColumnReader;
 use crate::resample::{ResampleParams, Resampler};
-use crate::sensor_map::{BoundSensorMap, N_SENSORS, SENSOR_KEYS, SensorMap};
+use crate::sensor_map::{BoundSensorMap, N_SENSORS, SENSOR_KEYS, SensorMap, SensorSet};
 use crate::timing::{CheckedTimingPolicy, GridStep, TimeGrid, TimingReport, estimate_interval};
 use estimator::SensorLayout;
 use std::collections::VecDeque;
@@ -68,8 +68,8 @@ pub enum Step<'a> {
         faults: &'a [SensorFault],
         /// The line.
         line: u64,
-        /// The layout still present.
-        layout: SensorLayout,
+        /// The sensors still present (boxed: a fault is rare, a row is not).
+        sensors: Box<SensorSet>,
     },
 }
 
@@ -280,9 +280,17 @@ impl MeasuredInput {
         self.dt_s
     }
 
-    /// The sensors present now (absent from the start or faulted since are left out).
+    /// The sensors present now (absent from the start or faulted since are left out),
+    /// with the noise the map gives them.
+    pub fn sensors(&self) -> SensorSet {
+        (0..N_SENSORS)
+            .filter(|&k| self.faulted[k])
+            .fold(self.bound.sensor_set(self.dt_s), |s, k| s.without(k))
+    }
+
+    /// The sensors present now, as the estimator's layout.
     pub fn layout(&self) -> SensorLayout {
-        SensorLayout::from_mask(std::array::from_fn(|k| !self.faulted[k]))
+        self.sensors().layout()
     }
 
     /// Whether the file has a speed column (through the map).
@@ -550,7 +558,7 @@ impl MeasuredInput {
             return Ok(Some(Step::Fault {
                 faults: &self.faults_now,
                 line,
-                layout: self.layout(),
+                sensors: Box::new(self.sensors()),
             }));
         }
         Ok(Some(Step::Row(&self.row)))
@@ -645,7 +653,7 @@ mod tests {
                     times.push(r.time_s);
                 }
                 Step::Restart { .. } => restarts += 1,
-                Step::Fault { line, layout, .. } => faults.push((line, layout)),
+                Step::Fault { line, sensors, .. } => faults.push((line, sensors.layout())),
             }
         }
         (rows, filled, restarts, faults, times)

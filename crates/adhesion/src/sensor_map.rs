@@ -150,6 +150,11 @@ pub struct ColumnSpec {
     /// Known offset (bias) in the column's unit, subtracted before conversion (default 0).
     #[serde(default)]
     pub offset: Option<f64>,
+    /// White-noise density in the column's unit per √Hz (a data sheet's one-sided
+    /// "noise density", e.g. µg/√Hz converted to g/√Hz): the estimator and the mode
+    /// models then weigh this sensor by its own noise (default: the tuning's).
+    #[serde(default)]
+    pub noise_density: Option<f64>,
 }
 
 /// The sensor map as written (TOML), unchecked.
@@ -176,6 +181,8 @@ pub struct MappedColumn {
     unit: String,
     factor: f64,
     offset: f64,
+    /// Noise density in SI per √Hz.
+    noise_density_si: Option<f64>,
 }
 
 impl MappedColumn {
@@ -185,6 +192,7 @@ impl MappedColumn {
             unit: q.units()[0].0.to_string(),
             factor: 1.0,
             offset: 0.0,
+            noise_density_si: None,
         }
     }
 
@@ -203,6 +211,10 @@ impl MappedColumn {
     /// The offset subtracted first, in the column's unit.
     pub fn offset(&self) -> f64 {
         self.offset
+    }
+    /// The white-noise density in SI per √Hz, when the map gives it.
+    pub fn noise_density_si(&self) -> Option<f64> {
+        self.noise_density_si
     }
     /// `raw` in SI.
     #[inline]
@@ -291,11 +303,22 @@ fn check_column(
     if sign == -1.0 && !with_offset && q != Quantity::Speed {
         bail!("{source}: {field}.sign is accepted for sensors and the speed only");
     }
+    let noise_density_si = match spec.noise_density {
+        None => None,
+        Some(_) if !with_offset => {
+            bail!("{source}: {field}.noise_density is accepted for sensors only")
+        }
+        Some(n) if n.is_finite() && n > 0.0 => Some(n * factor),
+        Some(n) => bail!(
+            "{source}: {field}.noise_density = {n}: must be a positive number (the column's unit per √Hz)"
+        ),
+    };
     Ok(MappedColumn {
         column: spec.column.trim().to_string(),
         unit,
         factor: sign * factor,
         offset,
+        noise_density_si,
     })
 }
 
@@ -536,6 +559,22 @@ impl BoundSensorMap {
     pub fn layout(&self) -> SensorLayout {
         SensorLayout::from_mask(std::array::from_fn(|k| self.sensors[k].is_some()))
     }
+
+    /// The sensors present with their noise at sample interval `dt_s`: a one-sided white
+    /// noise density `n` [unit/√Hz] sampled at `f_s` (band-limited to the Nyquist
+    /// frequency `f_s/2`) has the rms per sample `n·√(f_s/2)` — the tuning's unit.
+    pub fn sensor_set(&self, dt_s: f64) -> SensorSet {
+        let nyquist_hz = 0.5 / dt_s;
+        SensorSet {
+            layout: self.layout(),
+            noise_rms: std::array::from_fn(|k| {
+                self.sensors[k]
+                    .as_ref()
+                    .and_then(|(_, c)| c.noise_density_si)
+                    .map(|n| n * nyquist_hz.sqrt())
+            }),
+        }
+    }
     /// The file columns of the present sensors, in sensor order (for reading a row).
     pub fn sensor_columns(&self) -> Vec<usize> {
         self.sensors.iter().flatten().map(|(i, _)| *i).collect()
@@ -558,6 +597,65 @@ impl BoundSensorMap {
     /// The present sensors' file column names in sensor order, absent ones `None`.
     pub fn column_names(&self) -> [Option<&str>; N_SENSORS] {
         std::array::from_fn(|k| self.sensors[k].as_ref().map(|(_, c)| c.column.as_str()))
+    }
+}
+
+/// The sensors a chain reads: which are present and, for those whose noise density a
+/// sensor map gives, their white-noise rms per sample at the data's rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorSet {
+    layout: SensorLayout,
+    noise_rms: [Option<f64>; N_SENSORS],
+}
+
+impl SensorSet {
+    /// Every sensor, with the tuning's noise.
+    pub fn all() -> Self {
+        Self::from_layout(SensorLayout::all())
+    }
+
+    /// The sensors of `layout`, with the tuning's noise.
+    pub fn from_layout(layout: SensorLayout) -> Self {
+        Self {
+            layout,
+            noise_rms: [None; N_SENSORS],
+        }
+    }
+
+    /// The sensors present.
+    pub fn layout(&self) -> SensorLayout {
+        self.layout
+    }
+
+    /// The same set without sensor `k` (found faulted).
+    #[must_use]
+    pub fn without(mut self, k: usize) -> Self {
+        self.layout = self.layout.without(k);
+        if k < N_SENSORS {
+            self.noise_rms[k] = None;
+        }
+        self
+    }
+
+    /// Each sensor's own white-noise rms per sample, where given.
+    pub fn noise_rms(&self) -> &[Option<f64>; N_SENSORS] {
+        &self.noise_rms
+    }
+
+    /// The 14 per-sensor noise values for an estimator tuning or a mode design: the
+    /// given ones, the others `accel_mps2` / `gyro_radps`; `None` when no sensor has its
+    /// own (the tuning then stays as it is).
+    pub fn per_sensor_noise(&self, accel_mps2: f64, gyro_radps: f64) -> Option<[f64; N_SENSORS]> {
+        if self.noise_rms.iter().all(Option::is_none) {
+            return None;
+        }
+        Some(std::array::from_fn(|k| {
+            self.noise_rms[k].unwrap_or(if estimator::design::is_gyro(k) {
+                gyro_radps
+            } else {
+                accel_mps2
+            })
+        }))
     }
 }
 
@@ -727,7 +825,7 @@ column = "v"
 unit = "km/h"
 [sensors]
 ws1_acc_lat = { column = "a1", unit = "g", sign = -1 }
-ws1_yaw_rate = { column = "g1", unit = "deg/s", offset = 0.5 }
+ws1_yaw_rate = { column = "g1", unit = "deg/s", offset = 0.5, noise_density = 0.01 }
 "#;
 
     #[test]
@@ -749,6 +847,14 @@ ws1_yaw_rate = { column = "g1", unit = "deg/s", offset = 0.5 }
         assert!((out[4] - 2.0_f64.to_radians()).abs() < 1e-15);
         assert!(out[1].is_nan() && out[13].is_nan());
         assert!((b.time().1.to_si(1500.0) - 1.5).abs() < 1e-15);
+        // 0.01 deg/s/√Hz at 200 Hz: 0.01·√100 = 0.1 deg/s rms per sample, in rad/s.
+        let set = b.sensor_set(0.005);
+        assert!((set.noise_rms()[4].unwrap() - 0.1_f64.to_radians()).abs() < 1e-15);
+        assert!(set.noise_rms()[0].is_none());
+        let p = set.per_sensor_noise(0.02, 1e-3).unwrap();
+        assert_eq!((p[0], p[5]), (0.02, 1e-3));
+        assert!(SensorSet::all().per_sensor_noise(0.02, 1e-3).is_none());
+        assert!(set.without(4).per_sensor_noise(0.02, 1e-3).is_none());
         assert!((b.speed().unwrap().1.to_si(36.0) - 10.0).abs() < 1e-12);
     }
 
@@ -806,6 +912,13 @@ ws1_yaw_rate = { column = "g1", unit = "deg/s", offset = 0.5 }
             "[time]\ncolumn = \"t\"\nunit = \"h\"\n[sensors]\nws1_acc_lat = { column = \"a\" }\n",
         );
         assert!(e.to_string().contains("time.unit = \"h\""));
+        let e = bad(
+            "[time]\ncolumn = \"t\"\n[sensors]\nws1_acc_lat = { column = \"a\", noise_density = -1 }\n",
+        );
+        assert!(
+            e.to_string()
+                .contains("noise_density = -1: must be a positive number")
+        );
         let e = bad("[time]\ncolumn = \"t\"\n[sensors]\n");
         assert!(e.to_string().contains("maps no sensor"));
         let e = bad("[time]\ncolumn = \"t\"\n[sensors]\nws1_acc_lat = { column = \"t\" }\n");

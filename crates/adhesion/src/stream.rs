@@ -23,7 +23,8 @@ use crate::measured::{InputReport, MeasuredInput, MeasuredOptions, Step};
 use crate::schema::estimates_header;
 use crate::schema::{adhesion_header, format_adhesion_row};
 use crate::scores::R2Acc;
-use estimator::{Estimate, SensorLayout};
+use crate::sensor_map::SensorSet;
+use estimator::Estimate;
 use fusion::Calibration;
 use std::fmt::Write as _;
 use std::io::Write;
@@ -74,7 +75,7 @@ pub struct EstimateSummary {
 
 /// The design closure's arguments: sample interval, whether the data have a speed, the
 /// sensors present.
-pub type DesignFn<'a> = dyn Fn(f64, bool, &SensorLayout) -> Result<EstimatorDesign> + 'a;
+pub type DesignFn<'a> = dyn Fn(f64, bool, &SensorSet) -> Result<EstimatorDesign> + 'a;
 
 /// The filter or the smoother of an estimate run, with the rows waiting for the
 /// smoother's estimates.
@@ -208,7 +209,7 @@ pub fn estimate_csv(
     }
     let dt = input.dt_s();
     let lag = (opts.lag_s / dt).round() as usize;
-    let mut runner = Runner::new(&design(dt, has_speed, &input.layout())?, lag)?;
+    let mut runner = Runner::new(&design(dt, has_speed, &input.sensors())?, lag)?;
     let mut pass: Vec<&str> = Vec::new();
     if has_distance {
         pass.push("distance_m");
@@ -290,11 +291,11 @@ pub fn estimate_csv(
             }
             Step::Restart { .. } => {
                 runner.finish(&mut waiting, &mut w)?;
-                runner = Runner::new(&design(dt, has_speed, &input.layout())?, lag)?;
+                runner = Runner::new(&design(dt, has_speed, &input.sensors())?, lag)?;
             }
-            Step::Fault { line, layout, .. } => {
+            Step::Fault { line, sensors, .. } => {
                 runner.finish(&mut waiting, &mut w)?;
-                let d = design(dt, has_speed, &layout).with_context(|| {
+                let d = design(dt, has_speed, &sensors).with_context(|| {
                     format!(
                         "{name}: line {line}: after a sensor was found faulted, the sensors left"
                     )
@@ -356,17 +357,26 @@ pub struct ClassifySummary {
     pub input: InputReport,
 }
 
+/// Why `classify` refuses a layout without wheelset gyros (measured: docs/classify.md
+/// "Sensor layouts").
+const NO_WHEELSET_GYRO: &str = "no wheelset yaw-rate gyro is present: the classification needs at least one (the normalised and slip indicators are built on them; without any, the held-out study measured 45 % 4-class accuracy and 7 of 48 entries into low adhesion detected, against 92 % and 48 of 48 with all sensors; docs/classify.md \"Sensor layouts\")";
+
+fn has_wheelset_gyro(s: &SensorSet) -> bool {
+    (4..8).any(|k| s.layout().is_enabled(k))
+}
+
 /// The multiple-model tracker's models for `layout`, or `None` with the reason when
 /// they cannot be built for it (the IMM and the bank are then left out).
 fn modes_for(
     opts: &ClassifyOptions,
     dt: f64,
-    layout: &SensorLayout,
+    sensors: &SensorSet,
 ) -> Result<(Option<Arc<fusion::ModeModels>>, Option<String>)> {
     if !opts.imm {
         return Ok((None, None));
     }
-    if *layout == SensorLayout::all() {
+    let layout = &sensors.layout();
+    if *sensors == SensorSet::all() {
         return Ok((
             Some(crate::chain::mode_models(
                 &opts.calibration.classes,
@@ -376,7 +386,7 @@ fn modes_for(
             None,
         ));
     }
-    match mode_models_for(&opts.calibration.classes, &opts.vehicle, dt, layout) {
+    match mode_models_for(&opts.calibration.classes, &opts.vehicle, dt, sensors) {
         Ok(m) => Ok((Some(m), None)),
         Err(e) => Ok((
             None,
@@ -514,23 +524,32 @@ pub fn classify_csv(
     let offsets = *vehicle.site_offsets_m();
     let behind = offsets.iter().copied().fold(0.0, f64::max);
     let dt = input.dt_s();
-    let layout = if sensor_mode {
-        input.layout()
+    let sensors = if sensor_mode {
+        input.sensors()
     } else {
-        SensorLayout::all()
+        SensorSet::all()
     };
-    let build = |layout: &SensorLayout| -> Result<(Chain, Option<String>)> {
-        let gains = design(dt, sensor_mode, layout)?;
+    let build = |sensors: &SensorSet| -> Result<(Chain, Option<String>)> {
+        let gains = design(dt, sensor_mode, sensors)?;
         let (modes, why) = if sensor_mode {
-            modes_for(opts, dt, layout)?
+            modes_for(opts, dt, sensors)?
         } else {
             (None, None)
         };
-        let chain =
-            Chain::classifying_for(gains.filter(), cal.clone(), dt, track_mode, modes, *layout)?;
+        let chain = Chain::classifying_for(
+            gains.filter(),
+            cal.clone(),
+            dt,
+            track_mode,
+            modes,
+            sensors.layout(),
+        )?;
         Ok((chain, why))
     };
-    let (mut pipe, modes_missing) = build(&layout)?;
+    let (mut pipe, modes_missing) = build(&sensors)?;
+    if sensor_mode && !has_wheelset_gyro(&sensors) {
+        bail!("{name}: {NO_WHEELSET_GYRO}");
+    }
     let classifier = pipe.classifier().context("a classifying chain")?;
     let methods_used: Vec<String> = classifier
         .methods_used()
@@ -555,6 +574,7 @@ pub fn classify_csv(
     let mut t0 = f64::NAN;
     let mut last_est = [0.0; 12];
     let mut sensors = [0.0; 14];
+    let mut lost_gyros: Option<u64> = None;
     while let Some(step) = input.next_step()? {
         let r = match step {
             Step::Row(r) => r,
@@ -562,17 +582,25 @@ pub fn classify_csv(
                 if !has_distance {
                     distance += gap_s * input.last_speed_mps();
                 }
-                pipe = build(&pipe.layout())?.0;
+                let now = if sensor_mode {
+                    input.sensors()
+                } else {
+                    SensorSet::all()
+                };
+                pipe = build(&now)?.0;
                 continue;
             }
-            Step::Fault { line, layout, .. } => {
-                let gains = design(dt, true, &layout).with_context(|| {
+            Step::Fault { line, sensors, .. } => {
+                let gains = design(dt, true, &sensors).with_context(|| {
                     format!(
                         "{name}: line {line}: after a sensor was found faulted, the sensors left"
                     )
                 })?;
-                let (modes, _) = modes_for(opts, dt, &layout)?;
-                pipe.replace_sensors(gains.filter(), modes, layout);
+                let (modes, _) = modes_for(opts, dt, &sensors)?;
+                pipe.replace_sensors(gains.filter(), modes, sensors.layout());
+                if !has_wheelset_gyro(&sensors) {
+                    lost_gyros = Some(line);
+                }
                 continue;
             }
         };
@@ -649,6 +677,12 @@ pub fn classify_csv(
         line_buf.push('\n');
         out.write_all(line_buf.as_bytes())?;
     }
+    let mut report = input.report().clone();
+    if let Some(line) = lost_gyros {
+        report.faults.push(format!(
+            "{name}: line {line}: {NO_WHEELSET_GYRO}; the rows from here on are not to be trusted"
+        ));
+    }
     Ok(ClassifySummary {
         rows,
         counts,
@@ -656,7 +690,7 @@ pub fn classify_csv(
         track_mode,
         methods_used,
         methods_left_out,
-        input: input.report().clone(),
+        input: report,
     })
 }
 

@@ -204,7 +204,13 @@ pub fn layout_setups(
         let gains = crate::design::bundled_design_for(fixed_prior, dt_s, &l.layout())
             .with_context(|| format!("sensor layout '{}'", l.name()))?;
         let modes = if imm {
-            crate::chain::mode_models_for(classes, &vehicle, dt_s, &l.layout()).ok()
+            crate::chain::mode_models_for(
+                classes,
+                &vehicle,
+                dt_s,
+                &crate::sensor_map::SensorSet::from_layout(l.layout()),
+            )
+            .ok()
         } else {
             None
         };

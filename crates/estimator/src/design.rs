@@ -540,11 +540,7 @@ impl DesignModel {
         let mut r_continuous = DMatrix::<f64>::zeros(m, m);
         let mut r_discrete = DMatrix::<f64>::zeros(m, m);
         for (row, &k) in sensors.iter().enumerate() {
-            let sigma = if is_gyro(k) {
-                tuning.sensors.gyro_noise_radps
-            } else {
-                tuning.sensors.accel_noise_mps2
-            };
+            let sigma = tuning.sensors.rms(k);
             r_discrete[(row, row)] = sigma * sigma;
             r_continuous[(row, row)] = sigma * sigma / fs;
         }

@@ -128,6 +128,7 @@ pub const DEFAULT_GYRO_BIAS_RATE_WALK_RADPS2_PER_RTS: f64 = 1.7e-4;
 /// | `accel_noise_mps2` | m/s² rms per sample | 0.02 | (0, 10] |
 /// | `gyro_noise_radps` | rad/s rms per sample | 0.001 | (0, 1] |
 /// | `irregularity_constant_m_rad` | m·rad (ERRI `A`) | 2.119e-7 (ERRI low) | (0, 1e-4] |
+/// | `per_sensor_noise` | rms per sample, 14 values in sensor order | none (the two above) | as the two above |
 /// | `sensors` | – | all 14 | ≥ 1 sensor |
 /// | `sensor_bias` | – | [`SensorBias::default`] (on) | see [`SensorBias`] |
 /// | `bias_rate_walk` | (m/s²/s/√s, rad/s/s/√s) | (3.5e-3, 1.7e-4) | [0, 1], [0, 0.1]; (0, 0) = off |
@@ -139,6 +140,9 @@ pub struct ModeDesign {
     pub accel_noise_mps2: f64,
     /// Gyro white noise, rms per sample \[rad/s\].
     pub gyro_noise_radps: f64,
+    /// Each sensor's own white noise, rms per sample (m/s² or rad/s, the 14-sensor
+    /// order), replacing the two above; `None`: those.
+    pub per_sensor_noise: Option<[f64; N_SENSORS]>,
     /// ERRI B176 spectrum constant of the alignment prior \[m·rad\] (a scale factor `k`
     /// on the alignment multiplies it by `k²`).
     pub irregularity_constant_m_rad: f64,
@@ -160,6 +164,7 @@ impl Default for ModeDesign {
             sample_rate_hz: 200.0,
             accel_noise_mps2: 0.02,
             gyro_noise_radps: 1e-3,
+            per_sensor_noise: None,
             irregularity_constant_m_rad: IrregularityLevel::Low.constant_m_rad(),
             sensors: SensorLayout::all(),
             sensor_bias: SensorBias::default(),
@@ -190,6 +195,16 @@ fn check_range(
 }
 
 impl ModeDesign {
+    /// The white-noise rms per sample of sensor `k` \[m/s² or rad/s\].
+    #[must_use]
+    pub fn noise_rms(&self, k: usize) -> f64 {
+        match &self.per_sensor_noise {
+            Some(p) if k < p.len() => p[k],
+            _ if is_gyro(k) => self.gyro_noise_radps,
+            _ => self.accel_noise_mps2,
+        }
+    }
+
     /// Validates the ranges of the table above.
     ///
     /// # Errors
@@ -223,6 +238,27 @@ impl ModeDesign {
             1e-4,
             "(0, 1e-4] m·rad (ERRI low 2.119e-7, high 6.125e-7)",
         )?;
+        if let Some(p) = &self.per_sensor_noise {
+            for (k, &v) in p.iter().enumerate() {
+                if is_gyro(k) {
+                    check_range(
+                        "per_sensor_noise (a gyro)",
+                        v,
+                        0.0,
+                        1.0,
+                        "(0, 1] rad/s rms per sample",
+                    )?;
+                } else {
+                    check_range(
+                        "per_sensor_noise (an accelerometer)",
+                        v,
+                        0.0,
+                        10.0,
+                        "(0, 10] m/s² rms per sample",
+                    )?;
+                }
+            }
+        }
         if self.sensors.indices().is_empty() {
             return Err(EstimatorError::NoSensors);
         }
@@ -370,11 +406,10 @@ impl ContinuousAdhesionModel {
             // their order): a gyro its rate state, an accelerometer its acceleration row.
             if is_gyro(k) {
                 c[(row, N_DOF + k)] = 1.0;
-                r[(row, row)] = design.gyro_noise_radps.powi(2);
             } else {
                 c.row_mut(row).copy_from(&a.row(N_DOF + k));
-                r[(row, row)] = design.accel_noise_mps2.powi(2);
             }
+            r[(row, row)] = design.noise_rms(k).powi(2);
             if nb > 0 {
                 c[(row, bias_state(row))] = 1.0;
             }

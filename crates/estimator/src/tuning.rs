@@ -78,6 +78,7 @@ pub const DEFAULT_TUNING_TOML: &str = include_str!("../../../fixtures/estimator/
 /// |---|---|---|---|
 /// | `accel_noise_mps2` | m/s² rms per sample | 0.02 | (0, 10] |
 /// | `gyro_noise_radps` | rad/s rms per sample | 0.001 | (0, 1] |
+/// | `per_sensor` | rms per sample in each sensor's unit, 14 values in sensor order | none (the two above) | as the two above |
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
@@ -88,6 +89,24 @@ pub struct SensorNoise {
     /// Gyro white noise, rms per sample \[rad/s\].
     #[serde(default = "d_gyro")]
     pub gyro_noise_radps: f64,
+    /// Each sensor's own white noise, rms per sample (m/s² or rad/s), in the 14-sensor
+    /// order, replacing the two values above (e.g. from data sheets through a sensor
+    /// map); `None`: every accelerometer has `accel_noise_mps2`, every gyro
+    /// `gyro_noise_radps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub per_sensor: Option<[f64; crate::design::N_SENSORS]>,
+}
+
+impl SensorNoise {
+    /// The white-noise rms per sample of sensor `k` (0..14) \[m/s² or rad/s\].
+    #[must_use]
+    pub fn rms(&self, k: usize) -> f64 {
+        match &self.per_sensor {
+            Some(p) if k < p.len() => p[k],
+            _ if crate::design::is_gyro(k) => self.gyro_noise_radps,
+            _ => self.accel_noise_mps2,
+        }
+    }
 }
 
 /// Force prior section (first-order Gauss–Markov per channel).
@@ -402,6 +421,7 @@ impl Default for SensorNoise {
         Self {
             accel_noise_mps2: d_acc(),
             gyro_noise_radps: d_gyro(),
+            per_sensor: None,
         }
     }
 }
@@ -513,6 +533,29 @@ impl EstimatorTuning {
             true,
             "(0, 1] rad/s",
         )?;
+        if let Some(p) = &self.sensors.per_sensor {
+            for (k, &v) in p.iter().enumerate() {
+                if crate::design::is_gyro(k) {
+                    range(
+                        "sensors.per_sensor (a gyro)",
+                        v,
+                        0.0,
+                        1.0,
+                        true,
+                        "(0, 1] rad/s",
+                    )?;
+                } else {
+                    range(
+                        "sensors.per_sensor (an accelerometer)",
+                        v,
+                        0.0,
+                        10.0,
+                        true,
+                        "(0, 10] m/s²",
+                    )?;
+                }
+            }
+        }
         let fm = &self.force_model;
         range(
             "force_model.correlation_time_s",

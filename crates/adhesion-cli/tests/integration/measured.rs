@@ -386,6 +386,26 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
         "{err}"
     );
     assert!(!gone.exists());
+
+    // No wheelset gyro: the estimator can still run (estimate), the classification
+    // cannot (measured 45 % on the held-out grid): refused with the reason.
+    std::fs::write(
+        &map,
+        identity_map(
+            &ALL_KEYS
+                .iter()
+                .copied()
+                .filter(|k| !(k.starts_with("ws") && k.ends_with("yaw_rate")))
+                .collect::<Vec<_>>(),
+        ),
+    )
+    .unwrap();
+    let (done, err) = classify_mapped(&map, &gone);
+    assert!(
+        !done && err.contains("no wheelset yaw-rate gyro is present"),
+        "{err}"
+    );
+    assert!(!gone.exists());
 }
 
 #[test]
