@@ -28,6 +28,10 @@ pub enum Error {
     /// CSV input or output.
     #[error(transparent)]
     Csv(#[from] csv::Error),
+    /// Parquet input or output (cargo feature `parquet`).
+    #[cfg(feature = "parquet")]
+    #[error(transparent)]
+    Parquet(#[from] parquet::errors::ParquetError),
     /// A TOML file that does not parse or does not fit its schema.
     #[error(transparent)]
     TomlRead(#[from] toml::de::Error),
@@ -89,6 +93,8 @@ impl Error {
                 Self::Invalid(_) => return None,
                 Self::Io(e) => break e,
                 Self::Csv(e) => break e,
+                #[cfg(feature = "parquet")]
+                Self::Parquet(e) => break e,
                 Self::TomlRead(e) => break e,
                 Self::TomlWrite(e) => break e,
                 Self::Contact(e) => break e,

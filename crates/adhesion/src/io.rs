@@ -7,14 +7,22 @@
 //!   the line-length and line-ending guards of the file-format contract
 //!   (`docs/file-formats.md`).
 //! - [`Output`]: a file written atomically (temporary sibling, renamed when complete), or
-//!   standard output.
+//!   standard output; [`TableOutput`]: the same for the CSV text of `simulate`,
+//!   `estimate` and `classify`, written as Parquet when the file name ends in `.parquet`.
+//! - Parquet (cargo feature `parquet`, on by default): [`ColumnReader::open`] reads a
+//!   `.parquet` file behind the same methods, and [`ParquetSink`] turns the CSV text into
+//!   Parquet (`docs/file-formats.md`, "Parquet files").
 //! - Loaders of the TOML artefacts (vehicle, estimator tuning, speed schedule,
 //!   calibration, route) and of the files a scenario names ([`resolve_scenario`]).
 
 mod output;
+#[cfg(feature = "parquet")]
+mod parquet;
 mod reader;
 
-pub use output::{Output, OutputTarget, remove_temporary_files};
+pub use output::{Output, OutputTarget, TableOutput, remove_temporary_files};
+#[cfg(feature = "parquet")]
+pub use parquet::ParquetSink;
 pub use reader::{
     ColumnReader, Columns, MAX_LINE_BYTES, open_source, read_track_geometry, read_track_profile,
 };
@@ -25,6 +33,22 @@ use estimator::{EstimatorTuning, SpeedSchedule};
 use fusion::Calibration;
 use std::path::Path;
 use vehicle_dynamics::{Scenario, ScenarioFile, Vehicle, VehicleParams};
+
+/// True when `path` names a Parquet file: the extension `.parquet`, in any case (the
+/// format of an input and of a table output is chosen by the name; `-` is CSV).
+pub fn is_parquet_path(path: &str) -> bool {
+    Path::new(path)
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
+}
+
+/// The refusal of a `.parquet` path by a build without the `parquet` feature.
+#[cfg(not(feature = "parquet"))]
+pub(crate) fn no_parquet(path: &str) -> crate::Error {
+    crate::invalid!(
+        "{path}: this build has no Parquet support (built without the cargo feature `parquet`): rebuild with the default features, or use a .csv file"
+    )
+}
 
 /// Writes `text` to `target` whole (a file atomically, or standard output).
 ///

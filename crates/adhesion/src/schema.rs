@@ -221,6 +221,19 @@ pub fn format_adhesion_row(
     line.pop();
 }
 
+/// True for the columns of the toolkit's tables that hold text, not numbers: the
+/// condition names (`ws<i>_adhesion_true` of the sensor CSV, `condition` of the adhesion
+/// CSV, `truth_ws1` of a sweep case file). Every other column is numeric (a Parquet
+/// output writes these as UTF-8 strings and the rest as doubles).
+pub fn is_text_column(name: &str) -> bool {
+    name == "condition"
+        || name == "truth_ws1"
+        || (name.len() == "ws1_adhesion_true".len()
+            && name.starts_with("ws")
+            && name.ends_with("_adhesion_true")
+            && name.as_bytes()[2].is_ascii_digit())
+}
+
 /// Header of a per-case output of `sweep`: the adhesion CSV plus the condition under the
 /// leading wheelset (`truth_ws1`).
 pub fn case_output_header(classes: &[String]) -> String {

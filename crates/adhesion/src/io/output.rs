@@ -82,7 +82,7 @@ impl OutputTarget {
 /// An open output. Call [`Output::commit`] when done; dropping it without committing
 /// removes the temporary file and leaves any earlier file untouched.
 pub struct Output {
-    inner: Option<BufWriter<Box<dyn Write>>>,
+    inner: Option<BufWriter<Box<dyn Write + Send>>>,
     /// The temporary file, synced before the rename.
     file: Option<File>,
     temp: Option<PathBuf>,
@@ -220,6 +220,93 @@ impl Drop for Output {
             let mut registry = live();
             let _ = std::fs::remove_file(&temp);
             unregister(&mut registry, &temp);
+        }
+    }
+}
+
+/// A table written by `simulate`, `estimate` or `classify`: the CSV text those commands
+/// produce goes to an [`Output`] as it is, or — when the target is a file whose name ends
+/// in `.parquet` (any case) — through a [`super::ParquetSink`] that writes it as Parquet
+/// (same columns, same units). Standard output is always CSV. Both are atomic: the
+/// Parquet footer is written by [`TableOutput::commit`], before the rename, so a file of
+/// the target's name is always whole.
+pub struct TableOutput {
+    inner: TableInner,
+}
+
+enum TableInner {
+    Csv(Output),
+    #[cfg(feature = "parquet")]
+    Parquet(Box<super::ParquetSink<Output>>),
+}
+
+impl TableOutput {
+    /// Opens the destination; the format follows the file name.
+    ///
+    /// # Errors
+    /// As [`Output::open`]; a `.parquet` target in a build without the `parquet` feature.
+    pub fn open(target: &OutputTarget) -> Result<Self> {
+        if let OutputTarget::File(path) = target
+            && super::is_parquet_path(&path.to_string_lossy())
+        {
+            #[cfg(feature = "parquet")]
+            {
+                let out = Output::open(target)?;
+                let sink = super::ParquetSink::new(out, path.display().to_string());
+                return Ok(Self {
+                    inner: TableInner::Parquet(Box::new(sink)),
+                });
+            }
+            #[cfg(not(feature = "parquet"))]
+            return Err(super::no_parquet(&path.display().to_string()));
+        }
+        Ok(Self {
+            inner: TableInner::Csv(Output::open(target)?),
+        })
+    }
+
+    /// True when the table is written as Parquet.
+    pub fn is_parquet(&self) -> bool {
+        match self.inner {
+            TableInner::Csv(_) => false,
+            #[cfg(feature = "parquet")]
+            TableInner::Parquet(_) => true,
+        }
+    }
+
+    /// Finishes the file (the Parquet footer) and moves it into place.
+    ///
+    /// # Errors
+    /// A write error naming the destination; for Parquet, text that is not a table.
+    pub fn commit(self) -> Result<()> {
+        match self.inner {
+            TableInner::Csv(o) => o.commit(),
+            #[cfg(feature = "parquet")]
+            TableInner::Parquet(sink) => sink.finish()?.commit(),
+        }
+    }
+}
+
+impl Write for TableOutput {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match &mut self.inner {
+            TableInner::Csv(o) => o.write(buf),
+            #[cfg(feature = "parquet")]
+            TableInner::Parquet(s) => s.write(buf),
+        }
+    }
+    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
+        match &mut self.inner {
+            TableInner::Csv(o) => o.write_all(buf),
+            #[cfg(feature = "parquet")]
+            TableInner::Parquet(s) => s.write_all(buf),
+        }
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        match &mut self.inner {
+            TableInner::Csv(o) => o.flush(),
+            #[cfg(feature = "parquet")]
+            TableInner::Parquet(s) => s.flush(),
         }
     }
 }

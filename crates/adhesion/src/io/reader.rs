@@ -1,5 +1,6 @@
 //! Reading CSV input: named numeric columns, row by row (streaming) or all at once, with
-//! errors that name the file, the line and the column.
+//! errors that name the file, the line and the column. A `.parquet` path is read by the
+//! Parquet backend (`super::parquet`) behind the same methods.
 //!
 //! Rules (the file-format contract in `docs/file-formats.md`): comma separated, one header
 //! row, `time_s` first for time series; a UTF-8 byte-order mark is ignored; cells are
@@ -117,14 +118,39 @@ fn refuse_terminal(is_terminal: bool) -> Result<()> {
     Ok(())
 }
 
-/// A streaming reader of selected numeric columns.
+/// A streaming reader of selected numeric columns: of a CSV file or stream, or of a
+/// Parquet file (a `.parquet` path, cargo feature `parquet`) behind the same methods.
 pub struct ColumnReader {
-    reader: csv::Reader<Box<dyn Read>>,
+    backend: Backend,
     name: String,
     headers: Vec<String>,
     indices: Vec<usize>,
-    record: csv::StringRecord,
     empty_as_nan: bool,
+}
+
+/// Where the rows come from.
+enum Backend {
+    Csv {
+        reader: csv::Reader<Box<dyn Read>>,
+        record: csv::StringRecord,
+    },
+    /// A null is an empty cell; rows are numbered from 1 (the first data row).
+    #[cfg(feature = "parquet")]
+    Parquet(Box<super::parquet::ParquetRows>),
+}
+
+/// A row's place in its source for messages: `line N` of a CSV, `row N` of a Parquet file
+/// ([`ColumnReader::place`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Place {
+    word: &'static str,
+    number: u64,
+}
+
+impl std::fmt::Display for Place {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.word, self.number)
+    }
 }
 
 impl ColumnReader {
@@ -140,9 +166,51 @@ impl ColumnReader {
 
     /// Opens `path` (or `-`) and resolves `wanted` column names; a missing column is an
     /// error listing the columns that exist.
+    ///
+    /// A path ending in `.parquet` (any case) is read as Parquet (`docs/file-formats.md`):
+    /// the same column names; a wanted column that is not numeric is refused here, naming
+    /// its type; the numbers [`ColumnReader::next_row`] returns are data rows counted from
+    /// 1 (messages say "row N"). Standard input is always CSV.
     pub fn open(path: &str, wanted: &[&str]) -> Result<Self> {
+        if path != "-" && super::is_parquet_path(path) {
+            return Self::open_parquet(path, wanted);
+        }
         let (src, name) = open_source(path)?;
         Self::from_reader(src, name, wanted)
+    }
+
+    #[cfg(feature = "parquet")]
+    fn open_parquet(path: &str, wanted: &[&str]) -> Result<Self> {
+        let rows = super::parquet::ParquetRows::open(path)?;
+        let name = path.to_string();
+        let headers = rows.headers().to_vec();
+        let indices = resolve(&name, &headers, wanted)?;
+        for &i in &indices {
+            rows.check_numeric(i)?;
+        }
+        Ok(Self {
+            backend: Backend::Parquet(Box::new(rows)),
+            name,
+            headers,
+            indices,
+            empty_as_nan: false,
+        })
+    }
+
+    #[cfg(not(feature = "parquet"))]
+    fn open_parquet(path: &str, _wanted: &[&str]) -> Result<Self> {
+        Err(super::no_parquet(path))
+    }
+
+    /// The place of row `number` (as returned by [`ColumnReader::next_row`]) for a
+    /// message: `line N` of a CSV, `row N` of a Parquet file.
+    pub fn place(&self, number: u64) -> Place {
+        let word = match self.backend {
+            Backend::Csv { .. } => "line",
+            #[cfg(feature = "parquet")]
+            Backend::Parquet(_) => "row",
+        };
+        Place { word, number }
     }
 
     /// As [`ColumnReader::open`], from any reader.
@@ -199,22 +267,15 @@ impl ColumnReader {
                 bail!("{name}: column '{h}' appears twice in the header");
             }
         }
-        let mut indices = Vec::with_capacity(wanted.len());
-        for w in wanted {
-            match headers.iter().position(|h| h == w) {
-                Some(i) => indices.push(i),
-                None => bail!(
-                    "{name}: missing column '{w}' (columns present: {})",
-                    headers.join(", ")
-                ),
-            }
-        }
+        let indices = resolve(&name, &headers, wanted)?;
         Ok(Self {
-            reader,
+            backend: Backend::Csv {
+                reader,
+                record: csv::StringRecord::new(),
+            },
             name,
             headers,
             indices,
-            record: csv::StringRecord::new(),
             empty_as_nan: false,
         })
     }
@@ -232,20 +293,40 @@ impl ColumnReader {
     /// Reads the next row into `out` (one value per wanted column). Returns the 1-based
     /// line number of the row, or `None` at the end. Does not allocate per row.
     pub fn next_row(&mut self, out: &mut [f64]) -> Result<Option<u64>> {
+        let (reader, record) = match &mut self.backend {
+            Backend::Csv { reader, record } => (reader, record),
+            #[cfg(feature = "parquet")]
+            Backend::Parquet(rows) => {
+                let Some(row) = rows.advance()? else {
+                    return Ok(None);
+                };
+                for (slot, &i) in out.iter_mut().zip(&self.indices) {
+                    *slot = match rows.number(i)? {
+                        Some(v) => v,
+                        None if self.empty_as_nan => f64::NAN,
+                        None => bail!(
+                            "{}: row {row}, column '{}': a null (an empty cell) is not a number",
+                            self.name,
+                            self.headers[i]
+                        ),
+                    };
+                }
+                return Ok(Some(row));
+            }
+        };
         let line = loop {
-            let more = self
-                .reader
-                .read_record(&mut self.record)
+            let more = reader
+                .read_record(record)
                 .map_err(|e| csv_error(&self.name, e))?;
             if !more {
                 return Ok(None);
             }
-            let line = self.record.position().map_or(0, |p| p.line());
-            let len = self.record.len();
+            let line = record.position().map_or(0, |p| p.line());
+            let len = record.len();
             if len == self.headers.len() {
                 break line;
             }
-            if len == 1 && self.record[0].is_empty() {
+            if len == 1 && record[0].is_empty() {
                 continue; // a blank line (CRLF: its CR was trimmed)
             }
             bail!(
@@ -255,7 +336,7 @@ impl ColumnReader {
             );
         };
         for (slot, &i) in out.iter_mut().zip(&self.indices) {
-            let cell = &self.record[i];
+            let cell = &record[i];
             if self.empty_as_nan && cell.is_empty() {
                 *slot = f64::NAN;
                 continue;
@@ -273,10 +354,29 @@ impl ColumnReader {
 
     /// Parses the current row's cells at file-column indices `idx` into `out` (e.g. optional
     /// columns found with [`ColumnReader::position`]); errors name the line and column.
+    /// An empty cell (a null in Parquet) is refused, whatever `set_empty_as_nan` says.
     pub fn numbers_at(&self, idx: &[usize], out: &mut [f64]) -> Result<()> {
-        let line = self.record.position().map_or(0, |p| p.line());
+        let record = match &self.backend {
+            Backend::Csv { record, .. } => record,
+            #[cfg(feature = "parquet")]
+            Backend::Parquet(rows) => {
+                for (slot, &i) in out.iter_mut().zip(idx) {
+                    *slot = match rows.number(i)? {
+                        Some(v) => v,
+                        None => bail!(
+                            "{}: row {}, column '{}': a null (an empty cell) is not a number",
+                            self.name,
+                            rows.row(),
+                            self.headers.get(i).map_or("?", String::as_str)
+                        ),
+                    };
+                }
+                return Ok(());
+            }
+        };
+        let line = record.position().map_or(0, |p| p.line());
         for (slot, &i) in out.iter_mut().zip(idx) {
-            let t = self.text(i);
+            let t = record.get(i).unwrap_or("");
             *slot = t.parse().map_err(|_| {
                 crate::invalid!(
                     "{}: line {line}, column '{}': '{t}' is not a number",
@@ -288,10 +388,31 @@ impl ColumnReader {
         Ok(())
     }
 
-    /// The raw text of a column in the current row (e.g. a condition label).
+    /// The raw text of a column in the current row (e.g. a condition label). For Parquet:
+    /// a text value, a number as the CSV writer prints it, `""` for a null.
     pub fn text(&self, column: usize) -> &str {
-        self.record.get(column).unwrap_or("")
+        match &self.backend {
+            Backend::Csv { record, .. } => record.get(column).unwrap_or(""),
+            #[cfg(feature = "parquet")]
+            Backend::Parquet(rows) => rows.text(column),
+        }
     }
+}
+
+/// The file-column index of each wanted name; a missing one is refused, listing the
+/// columns present.
+fn resolve(name: &str, headers: &[String], wanted: &[&str]) -> Result<Vec<usize>> {
+    let mut indices = Vec::with_capacity(wanted.len());
+    for w in wanted {
+        match headers.iter().position(|h| h == w) {
+            Some(i) => indices.push(i),
+            None => bail!(
+                "{name}: missing column '{w}' (columns present: {})",
+                headers.join(", ")
+            ),
+        }
+    }
+    Ok(indices)
 }
 
 /// A CSV error as a message naming the source and the line (an I/O error keeps its kind,
