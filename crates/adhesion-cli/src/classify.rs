@@ -11,7 +11,7 @@
 //! crisp_class, <indicators>, <method>_coord …` — see docs/classify.md.
 
 use crate::args::float_in;
-use adhesion::io::{ColumnReader, Output, OutputTarget};
+use adhesion::io::{ColumnReader, OutputTarget, TableOutput};
 use adhesion::stream::{ClassifyOptions, classify_csv};
 use anyhow::Result;
 use clap::Args;
@@ -21,10 +21,12 @@ use std::sync::Arc;
 /// Arguments of `classify`.
 #[derive(Debug, Args)]
 pub struct ClassifyArgs {
-    /// Sensor or estimates CSV, or - for standard input.
+    /// Sensor or estimates CSV, or - for standard input; a FILE ending in .parquet is
+    /// read as Parquet (the same columns).
     #[arg(long, short, default_value = "-")]
     pub input: String,
-    /// Adhesion CSV, or - for standard output (files are written atomically).
+    /// Adhesion CSV, or - for standard output (files are written atomically); Parquet
+    /// when FILE ends in .parquet.
     #[arg(long, short, default_value = "-")]
     pub output: String,
     /// Classification options.
@@ -70,8 +72,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     let cal = Arc::new(adhesion::io::load_calibration(
         args.classify.calibration.as_deref(),
     )?);
-    let (src, name) = adhesion::io::open_source(&args.input)?;
-    let reader = ColumnReader::from_reader(src, name, &["time_s", "speed_mps"])?;
+    let reader = ColumnReader::open(&args.input, &["time_s", "speed_mps"])?;
     let vehicle = adhesion::io::load_vehicle(args.vehicle.as_deref())?;
     let track = match &args.track {
         Some(p) => Some(adhesion::io::read_track_profile(
@@ -96,7 +97,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
             || args.fixed_prior,
         summary_settle_s: args.summary_settle,
     };
-    let mut out = Output::open(&OutputTarget::parse(&args.output))?;
+    let mut out = TableOutput::open(&OutputTarget::parse(&args.output))?;
     let summary = classify_csv(reader, &mut out, &opts, |dt, sensor_mode| {
         if sensor_mode {
             crate::config::estimator_design(

@@ -6,7 +6,7 @@
 //! computed after a settling time and printed (and written with `--r2-output`).
 
 use crate::args::float_in;
-use adhesion::io::{ColumnReader, Output, OutputTarget};
+use adhesion::io::{ColumnReader, OutputTarget, TableOutput};
 use adhesion::stream::{EstimateOptions, estimate_csv, estimate_input_columns};
 use anyhow::Result;
 use clap::Args;
@@ -15,10 +15,12 @@ use std::path::PathBuf;
 /// Arguments of `estimate`.
 #[derive(Debug, Args)]
 pub struct EstimateArgs {
-    /// Sensor CSV (the columns of `simulate`; truth columns optional), or - for stdin.
+    /// Sensor CSV (the columns of `simulate`; truth columns optional), or - for stdin; a
+    /// FILE ending in .parquet is read as Parquet (the same columns).
     #[arg(long, short, default_value = "-")]
     pub input: String,
-    /// Estimates CSV, or - for standard output (files are written atomically).
+    /// Estimates CSV, or - for standard output (files are written atomically); Parquet
+    /// when FILE ends in .parquet.
     #[arg(long, short, default_value = "-")]
     pub output: String,
     /// Vehicle TOML used to build the filter's design model; default the bundled Mk3.
@@ -72,7 +74,7 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         need_truth: args.r2_output.is_some(),
         schedule_requested: args.schedule.is_some(),
     };
-    let mut out = Output::open(&OutputTarget::parse(&args.output))?;
+    let mut out = TableOutput::open(&OutputTarget::parse(&args.output))?;
     let summary = estimate_csv(reader, &mut out, &opts, |dt, have_speed| {
         crate::config::estimator_design(
             args.vehicle.as_deref(),

@@ -103,9 +103,9 @@ pub struct SimulateArgs {
     /// --curve); it must cover the whole run.
     #[arg(long, conflicts_with = "curves")]
     pub track_file: Option<PathBuf>,
-    /// Output CSV file, or - for standard output. `simulate`: the sensor CSV (default -),
-    /// written atomically with a sidecar FILE.scenario.toml (and FILE.vehicle.toml,
-    /// FILE.conditions.toml). `run`: the per-sample classification (the `classify`
+    /// Output CSV file, or - for standard output. `simulate`: the sensor CSV (default -;
+    /// Parquet when FILE ends in .parquet), written atomically with a sidecar
+    /// FILE.scenario.toml (and FILE.vehicle.toml, FILE.conditions.toml). `run`: the per-sample classification (the `classify`
     /// columns plus truth_ws1; default none).
     #[arg(long, short)]
     pub output: Option<String>,

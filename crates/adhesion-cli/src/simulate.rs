@@ -4,7 +4,7 @@
 
 use crate::args::float_in;
 use crate::scenario_args::{SimulateArgs, resolve, resolve_over};
-use adhesion::io::{Output, OutputTarget};
+use adhesion::io::{OutputTarget, TableOutput};
 use adhesion::scenarios::{Odometry, RouteDemo, route_pass, route_track_csv};
 use anyhow::Result;
 use clap::Args;
@@ -90,7 +90,7 @@ pub fn run(cmd: &SimulateCommand) -> Result<()> {
     })?;
     let output = args.output.as_deref().unwrap_or("-");
     let target = OutputTarget::parse(output);
-    let mut out = Output::open(&target)?;
+    let mut out = TableOutput::open(&target)?;
     let started = std::time::Instant::now();
     let summary = adhesion::stream::simulate_csv_odometry(
         &sim,
