@@ -60,9 +60,25 @@ fn clean_up_on_signal() {
     });
 }
 
+/// The `parquet` crate asserts on some damaged data instead of returning an error; the
+/// library's Parquet reader catches that panic and returns an error naming the file
+/// (docs/input-catalogue.md). The default panic message would still be printed first:
+/// this hook stays quiet for those panics and prints every other one as before.
+#[cfg(feature = "parquet")]
+fn quiet_parquet_decoder_panics() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !adhesion::io::decoding_parquet() {
+            default(info);
+        }
+    }));
+}
+
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
     clean_up_on_signal();
+    #[cfg(feature = "parquet")]
+    quiet_parquet_decoder_panics();
     let result = match cli.command {
         args::Command::CreepCurve(a) => creep_curve::run(&a),
         args::Command::Simulate(a) => simulate::run(&a),

@@ -22,7 +22,7 @@ mod reader;
 
 pub use output::{Output, OutputTarget, TableOutput, remove_temporary_files};
 #[cfg(feature = "parquet")]
-pub use parquet::ParquetSink;
+pub use parquet::{ParquetSink, decoding_parquet};
 pub use reader::{
     ColumnReader, Columns, MAX_LINE_BYTES, open_source, read_track_geometry, read_track_profile,
 };

@@ -278,6 +278,35 @@ pub fn psd_unit_of(column: &str) -> String {
 mod tests {
     use super::{psd_unit_of, unit_of};
 
+    /// The text columns are exactly the cells the writers write as names (a Parquet output
+    /// types its columns by `is_text_column`).
+    #[test]
+    fn text_columns_are_the_name_cells() {
+        let sample = vehicle_dynamics::Sample::default();
+        let names = ["dry".to_string()];
+        let header = super::simulate_header();
+        let mut k = 0;
+        super::simulate_cells(&sample, &names, |c| {
+            let text = matches!(c, super::Cell::Name(_));
+            assert_eq!(super::is_text_column(&header[k]), text, "{}", header[k]);
+            k += 1;
+        });
+        assert_eq!(k, header.len());
+        let classes = ["dry".to_string(), "wet".to_string()];
+        let case = super::case_output_header(&classes);
+        let text: Vec<&str> = case
+            .split(',')
+            .filter(|c| super::is_text_column(c))
+            .collect();
+        assert_eq!(text, ["condition", "truth_ws1"]);
+        assert!(
+            super::estimates_header(&["distance_m", "speed_mps"])
+                .split(',')
+                .all(|c| !super::is_text_column(c))
+        );
+        assert!(!super::is_text_column("wsX_adhesion_true"));
+    }
+
     #[test]
     fn units_from_column_suffixes() {
         for (column, unit) in [

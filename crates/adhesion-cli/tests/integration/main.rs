@@ -11,6 +11,10 @@ mod estimate;
 mod evaluate;
 mod fit_prior;
 mod map;
+#[cfg(not(feature = "parquet"))]
+mod no_parquet;
+#[cfg(feature = "parquet")]
+mod parquet;
 mod pipeline;
 mod readme;
 mod run;

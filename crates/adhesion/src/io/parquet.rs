@@ -215,6 +215,8 @@ pub(crate) struct ParquetRows {
     batch_pos: usize,
     /// 1-based number of the current data row.
     row: u64,
+    /// A batch failed to decode.
+    failed: bool,
     /// The text of numeric cells of the current row, formatted when first asked for.
     text_cache: Vec<OnceCell<String>>,
     /// Strings of earlier rows, reused by the cache.
@@ -231,6 +233,41 @@ impl std::fmt::Debug for ParquetRows {
 }
 
 const MAGIC: &[u8; 4] = b"PAR1";
+
+thread_local! {
+    /// Set while this thread runs the `parquet` crate's decoder under [`guarded`].
+    static DECODING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True while this thread is inside the Parquet decoder, whose panics on damaged data the
+/// reader catches and turns into errors naming the file: a binary's panic hook can stay
+/// quiet then (`adhesion-cli` does), the error says what happened.
+pub fn decoding_parquet() -> bool {
+    DECODING.with(std::cell::Cell::get)
+}
+
+/// Runs `f` (a call into the `parquet` crate's decoder, which asserts on some damaged
+/// data instead of returning an error), turning a panic into an error: `what` says what
+/// was being read.
+fn guarded<T>(what: impl FnOnce() -> String, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    let was = DECODING.with(|d| d.replace(true));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    DECODING.with(|d| d.set(was));
+    match outcome {
+        Ok(r) => r,
+        Err(payload) => {
+            let detail = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            bail!(
+                "{}: damaged data, the Parquet decoder failed ({detail}); the file is corrupt",
+                what()
+            )
+        }
+    }
+}
 
 /// Checks the magic bytes at both ends, so that a file that is not Parquet, or one cut off
 /// (still being written, or truncated), gets a message that says so.
@@ -352,6 +389,7 @@ impl ParquetRows {
             batch_len: 0,
             batch_pos: 0,
             row: 0,
+            failed: false,
             text_cache,
             spare: RefCell::new(Vec::new()),
         })
@@ -437,8 +475,22 @@ impl ParquetRows {
         Ok(true)
     }
 
-    /// Decodes the next batch of every decoded column; false at the end of the file.
+    /// Decodes the next batch of every decoded column; false at the end of the file. After
+    /// a failure the reader stays failed (its decoders' state is unknown).
     fn next_batch(&mut self) -> Result<bool> {
+        if self.failed {
+            bail!("{}: an earlier row did not read", self.name);
+        }
+        let (name, first) = (self.name.clone(), self.row + 1);
+        let r = guarded(
+            || format!("{name}: from row {first}"),
+            || self.decode_batch(),
+        );
+        self.failed = r.is_err();
+        r
+    }
+
+    fn decode_batch(&mut self) -> Result<bool> {
         while self.group_left == 0 {
             if !self.open_group()? {
                 return Ok(false);
@@ -960,5 +1012,493 @@ impl<W: Write + Send> Write for ParquetSink<W> {
     /// Nothing to flush before [`ParquetSink::finish`]: a row group is written when full.
     fn flush(&mut self) -> io::Result<()> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    //! The reader against files written by pyarrow and pandas
+    //! (tools/reference/parquet/make_reference.py: the values are recomputed here bit for
+    //! bit), the writer against the reader, and the bad inputs of docs/input-catalogue.md.
+    use super::*;
+    use crate::io::{ColumnReader, OutputTarget, TableOutput};
+    use std::path::Path;
+
+    const N: usize = 300;
+
+    fn reference(name: &str) -> String {
+        format!(
+            "{}/../../tools/reference/parquet/{name}",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    }
+
+    /// Sensor j at row k, as make_reference.py computes it.
+    fn sensor(names: &[String], k: usize, j: usize) -> f64 {
+        let scale = if names[j].ends_with("_acc_lat_mps2") {
+            0.01
+        } else {
+            0.001
+        };
+        (((k * (7 + 2 * j) + 13 * j) % 61) as f64 - 30.0) * scale
+    }
+
+    /// The reference's gap: ws2_yaw_rate_radps is null where k % 50 == 7.
+    fn is_gap(name: &str, k: usize) -> bool {
+        name == "ws2_yaw_rate_radps" && k % 50 == 7
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// time, distance, speed and the 14 sensors of row k, NaN for the gap.
+    fn expected_base(names: &[String], k: usize) -> Vec<f64> {
+        let mut v = vec![k as f64 * 0.005, k as f64 * 0.15, 30.0];
+        for (j, n) in names.iter().enumerate() {
+            v.push(if is_gap(n, k) {
+                f64::NAN
+            } else {
+                sensor(names, k, j)
+            });
+        }
+        v
+    }
+
+    fn base_columns() -> (Vec<String>, Vec<String>) {
+        let sensors = vehicle_dynamics::sensor_column_names();
+        let mut wanted: Vec<String> = ["time_s", "distance_m", "speed_mps"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        wanted.extend(sensors.iter().cloned());
+        (sensors, wanted)
+    }
+
+    #[test]
+    fn pyarrow_file_values_are_read_exactly() {
+        let (sensors, mut wanted) = base_columns();
+        wanted.extend(["temp_f32", "count_i32", "count_u32", "big_i64", "maybe"].map(String::from));
+        let w: Vec<&str> = wanted.iter().map(String::as_str).collect();
+        // Snappy, dictionary pages, 3 row groups; and uncompressed, plain, data page v2.
+        for file in ["pyarrow_sensors.parquet", "pyarrow_v2_plain.parquet"] {
+            let path = reference(file);
+            let mut r = ColumnReader::open(&path, &w).unwrap();
+            r.set_empty_as_nan(true);
+            assert_eq!(r.headers().len(), 25, "{file}");
+            assert_eq!(r.headers()[17], "condition");
+            let cond = r.position("condition").unwrap();
+            let mut row = vec![0.0; w.len()];
+            let mut k = 0usize;
+            while let Some(n) = r.next_row(&mut row).unwrap() {
+                assert_eq!(n, k as u64 + 1, "{file}: rows are numbered from 1");
+                let mut exp = expected_base(&sensors, k);
+                exp.extend([
+                    k as f64 * 0.25,
+                    k as f64 - 100.0,
+                    4_000_000_000.0 + k as f64,
+                    k as f64 - 2f64.powi(40),
+                    if k.is_multiple_of(3) {
+                        f64::NAN
+                    } else {
+                        k as f64 * 0.5
+                    },
+                ]);
+                for (c, (a, b)) in row.iter().zip(&exp).enumerate() {
+                    assert!(same(*a, *b), "{file}: row {k}, {}: {a} vs {b}", w[c]);
+                }
+                assert_eq!(r.text(cond), if k < 150 { "dry" } else { "wet" });
+                let gap = r.position("ws2_yaw_rate_radps").unwrap();
+                if is_gap("ws2_yaw_rate_radps", k) {
+                    assert_eq!(r.text(gap), "", "a null is an empty cell");
+                } else {
+                    // A number's text is the CSV writer's (shortest round trip).
+                    assert_eq!(r.text(gap), format!("{}", row[3 + 5]));
+                }
+                k += 1;
+            }
+            assert_eq!(k, N, "{file}");
+            assert_eq!(r.place(7).to_string(), "row 7");
+            let csv = ColumnReader::from_reader(
+                Box::new(io::Cursor::new("time_s\n0\n")),
+                "t.csv".into(),
+                &[],
+            )
+            .unwrap();
+            assert_eq!(csv.place(2).to_string(), "line 2");
+        }
+    }
+
+    #[test]
+    fn pandas_file_values_are_read_exactly() {
+        let (sensors, mut wanted) = base_columns();
+        wanted.extend(["maybe_int", "sample"].map(String::from));
+        let w: Vec<&str> = wanted.iter().map(String::as_str).collect();
+        let mut r = ColumnReader::open(&reference("pandas_sensors.parquet"), &w).unwrap();
+        r.set_empty_as_nan(true);
+        // pandas stores a named index as a column, after the data columns.
+        assert_eq!(r.headers().last().unwrap(), "sample");
+        let cond = r.position("condition").unwrap();
+        let mut row = vec![0.0; w.len()];
+        let mut k = 0usize;
+        while let Some(n) = r.next_row(&mut row).unwrap() {
+            assert_eq!(n, k as u64 + 1);
+            let mut exp = expected_base(&sensors, k);
+            // pandas' NaN in a float column is written as a null, pd.NA in Int64 too.
+            exp.push(if k.is_multiple_of(4) {
+                f64::NAN
+            } else {
+                k as f64
+            });
+            exp.push(k as f64 + 1000.0);
+            for (c, (a, b)) in row.iter().zip(&exp).enumerate() {
+                assert!(same(*a, *b), "row {k}, {}: {a} vs {b}", w[c]);
+            }
+            assert_eq!(r.text(cond), if k < 150 { "dry" } else { "wet" });
+            k += 1;
+        }
+        assert_eq!(k, N);
+    }
+
+    fn open_err(path: &str, wanted: &[&str]) -> String {
+        match ColumnReader::open(path, wanted) {
+            Ok(_) => panic!("{path} opened"),
+            Err(e) => e
+                .chain()
+                .map(|l| l.to_string())
+                .collect::<Vec<_>>()
+                .join(": "),
+        }
+    }
+
+    #[test]
+    fn columns_that_are_not_numbers_are_refused_naming_the_type() {
+        let p = reference("pyarrow_sensors.parquet");
+        let e = open_err(&p, &["time_s", "stamp"]);
+        assert!(
+            e.contains("pyarrow_sensors.parquet: column 'stamp' is a Parquet INT64 timestamp (µs) column, not numbers (store seconds as numbers"),
+            "{e}"
+        );
+        let e = open_err(&p, &["flag"]);
+        assert!(
+            e.contains("column 'flag' is a Parquet BOOLEAN column, not numbers"),
+            "{e}"
+        );
+        let e = open_err(&p, &["condition"]);
+        assert!(
+            e.contains("column 'condition' is a Parquet BYTE_ARRAY text column"),
+            "{e}"
+        );
+        let e = open_err(&reference("pandas_sensors.parquet"), &["when"]);
+        assert!(
+            e.contains("column 'when' is a Parquet INT64 timestamp"),
+            "{e}"
+        );
+        // Asked for by position (an optional column of a command): the same refusal, and
+        // its text is never empty (an empty cell would pass for a gap).
+        let mut r = ColumnReader::open(&p, &["time_s"]).unwrap();
+        let mut row = [0.0];
+        r.next_row(&mut row).unwrap();
+        let stamp = r.position("stamp").unwrap();
+        let mut out = [0.0];
+        let e = r.numbers_at(&[stamp], &mut out).unwrap_err().to_string();
+        assert!(
+            e.contains("column 'stamp' is a Parquet INT64 timestamp"),
+            "{e}"
+        );
+        assert!(!r.text(stamp).is_empty());
+        let e = r
+            .numbers_at(&[r.position("condition").unwrap()], &mut out)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("BYTE_ARRAY text column, not numbers"), "{e}");
+    }
+
+    #[test]
+    fn a_null_is_an_empty_cell() {
+        let p = reference("pyarrow_sensors.parquet");
+        // Without the gap policy, a null is refused with the row and the column.
+        let mut r = ColumnReader::open(&p, &["time_s", "ws2_yaw_rate_radps"]).unwrap();
+        let mut row = [0.0; 2];
+        for _ in 0..7 {
+            r.next_row(&mut row).unwrap();
+        }
+        let e = r.next_row(&mut row).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "{p}: row 8, column 'ws2_yaw_rate_radps': a null (an empty cell) is not a number"
+            )
+        );
+        // numbers_at refuses it too (as an empty CSV cell); its text is empty.
+        let mut r = ColumnReader::open(&p, &["time_s"]).unwrap();
+        let mut t = [0.0];
+        for _ in 0..8 {
+            r.next_row(&mut t).unwrap();
+        }
+        let gap = r.position("ws2_yaw_rate_radps").unwrap();
+        let e = r.numbers_at(&[gap], &mut t).unwrap_err().to_string();
+        assert!(
+            e.contains("row 8, column 'ws2_yaw_rate_radps': a null"),
+            "{e}"
+        );
+        assert_eq!(r.text(gap), "");
+    }
+
+    #[test]
+    fn a_codec_this_build_lacks_is_refused_naming_it() {
+        let e = open_err(&reference("zstd.parquet"), &["time_s"]);
+        assert!(
+            e.contains("zstd.parquet: column 'time_s' is compressed with Zstandard, which this build does not read (it reads uncompressed and Snappy Parquet"),
+            "{e}"
+        );
+    }
+
+    fn write(dir: &Path, name: &str, bytes: &[u8]) -> String {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p.display().to_string()
+    }
+
+    #[test]
+    fn files_that_are_not_whole_parquet_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = std::fs::read(reference("pyarrow_sensors.parquet")).unwrap();
+        let csv = write(
+            dir.path(),
+            "a.parquet",
+            b"time_s,speed_mps\n0,30\n0.005,30\n",
+        );
+        let e = open_err(&csv, &["time_s"]);
+        assert!(
+            e.contains("a.parquet: not a Parquet file (it does not start with PAR1); it looks like text — a CSV file must not be named .parquet"),
+            "{e}"
+        );
+        let cut = write(dir.path(), "cut.parquet", &good[..good.len() / 2]);
+        let e = open_err(&cut, &["time_s"]);
+        assert!(
+            e.contains("cut.parquet: the Parquet footer is missing (the file does not end with PAR1): cut off, or still being written"),
+            "{e}"
+        );
+        let empty = write(dir.path(), "empty.PARQUET", b"");
+        let e = open_err(&empty, &["time_s"]);
+        assert!(
+            e.contains("empty.PARQUET: 0 bytes, too short to be a Parquet file"),
+            "{e}"
+        );
+        // Both magics, garbage between: the metadata does not parse.
+        let mut junk = b"PAR1".to_vec();
+        junk.extend([7u8; 64]);
+        junk.extend(b"PAR1");
+        let junk = write(dir.path(), "junk.parquet", &junk);
+        let e = open_err(&junk, &["time_s"]);
+        assert!(
+            e.contains("junk.parquet: cannot read the Parquet metadata (a corrupt file?)"),
+            "{e}"
+        );
+        let e = open_err(&reference("pyarrow_sensors.parquet"), &["time_s", "nope"]);
+        assert!(
+            e.contains("pyarrow_sensors.parquet: missing column 'nope' (columns present: time_s, distance_m, speed_mps, ws1_acc_lat_mps2"),
+            "{e}"
+        );
+        let e = open_err(
+            &dir.path().join("absent.parquet").display().to_string(),
+            &[],
+        );
+        assert!(e.contains("cannot open"), "{e}");
+    }
+
+    /// Reads every cell of every row (numbers and text) and returns the first error.
+    fn read_everything(path: &str) -> Result<usize> {
+        let mut r = ColumnReader::open(path, &[])?;
+        let all: Vec<usize> = (0..r.headers().len()).collect();
+        let mut rows = 0;
+        while r.next_row(&mut [])?.is_some() {
+            for &i in &all {
+                let _ = r.text(i);
+                let mut v = [0.0];
+                let _ = r.numbers_at(&[i], &mut v);
+            }
+            rows += 1;
+        }
+        Ok(rows)
+    }
+
+    /// Damaged bytes anywhere in a file give an error or wrong numbers, never a panic.
+    #[test]
+    fn damaged_files_give_errors_not_panics() {
+        let dir = tempfile::tempdir().unwrap();
+        let good = std::fs::read(reference("pyarrow_sensors.parquet")).unwrap();
+        assert_eq!(
+            read_everything(&reference("pyarrow_sensors.parquet")).unwrap(),
+            N
+        );
+        let mut errors = 0;
+        for (n, at) in (4..good.len() - 4).step_by(53).enumerate() {
+            let mut bad = good.clone();
+            bad[at] ^= 0x5a;
+            let p = write(dir.path(), &format!("d{n}.parquet"), &bad);
+            let outcome = std::panic::catch_unwind(|| read_everything(&p).is_err());
+            match outcome {
+                Ok(err) => errors += usize::from(err),
+                Err(_) => panic!("a damaged byte at {at} made the reader panic"),
+            }
+        }
+        assert!(errors > 0);
+    }
+
+    /// A table with every kind of cell, CSV text as the commands write it.
+    fn sample_table(rows: usize, extra: usize) -> String {
+        let mut s = String::from("time_s,condition,a_m");
+        for j in 0..extra {
+            let _ = write!(s, ",x{j}_n");
+        }
+        s.push('\n');
+        let specials = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            5e-324,
+            f64::MAX,
+            -1.0 / 3.0,
+        ];
+        for k in 0..rows {
+            let t = k as f64 * 0.005;
+            let cond = ["dry", "wet", "", "very-low"][k % 4];
+            let a = if k % 11 == 3 {
+                String::new()
+            } else {
+                format!("{}", specials[k % specials.len()] * (k as f64 + 1.0))
+            };
+            let _ = write!(s, "{t},{cond},{a}");
+            for j in 0..extra {
+                let _ = write!(s, ",{}", (k * 31 + j) as f64 / 7.0);
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    #[test]
+    fn the_writer_round_trips_the_csv_text_bit_for_bit() {
+        let dir = tempfile::tempdir().unwrap();
+        let extra = 41; // 44 columns: row groups of 23 831 rows, so 3 groups
+        let rows = 60_000;
+        let text = sample_table(rows, extra);
+        let path = dir.path().join("t.parquet");
+        let mut out = TableOutput::open(&OutputTarget::File(path.clone())).unwrap();
+        assert!(out.is_parquet());
+        // In uneven pieces, lines split across writes.
+        for chunk in text.as_bytes().chunks(997) {
+            out.write_all(chunk).unwrap();
+        }
+        out.commit().unwrap();
+        let p = path.display().to_string();
+        let groups = SerializedFileReader::new(File::open(&path).unwrap())
+            .unwrap()
+            .metadata()
+            .num_row_groups();
+        assert_eq!(groups, rows.div_ceil(group_rows(3 + extra)));
+        assert!(groups >= 3);
+
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let mut r = ColumnReader::open(&p, &[]).unwrap();
+        assert_eq!(r.headers(), header.as_slice());
+        let numeric: Vec<usize> = (0..header.len()).filter(|&i| i != 1).collect();
+        let mut v = vec![0.0; 1];
+        for (k, line) in lines.enumerate() {
+            assert_eq!(r.next_row(&mut []).unwrap(), Some(k as u64 + 1));
+            let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(r.text(1), cells[1], "row {k}: text, or empty for a null");
+            for &i in &numeric {
+                if cells[i].is_empty() {
+                    assert_eq!(r.text(i), "", "row {k}");
+                    assert!(r.numbers_at(&[i], &mut v).is_err());
+                } else {
+                    r.numbers_at(&[i], &mut v).unwrap();
+                    let want: f64 = cells[i].parse().unwrap();
+                    assert!(same(v[0], want), "row {k} col {i}: {} vs {want}", v[0]);
+                    // The text of a number is the CSV cell the command wrote.
+                    assert_eq!(r.text(i), cells[i], "row {k} col {i}");
+                }
+            }
+        }
+        assert_eq!(r.next_row(&mut []).unwrap(), None);
+    }
+
+    #[test]
+    fn the_writer_refuses_text_that_is_not_the_header_s_table() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.parquet");
+        let mut out = TableOutput::open(&OutputTarget::File(path.clone())).unwrap();
+        out.write_all(b"time_s,a_m\n0,1\n").unwrap();
+        let e = out.write_all(b"0.1,2,3\n").unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::InvalidData);
+        assert!(
+            e.to_string()
+                .ends_with("bad.parquet: line 3 has 3 cells, the header has 2"),
+            "{e}"
+        );
+        // Once refused, the output stays refused and is never committed.
+        assert!(out.write_all(b"0.2,4\n").is_err());
+        assert!(out.commit().is_err());
+        assert!(!path.exists());
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "no temporary left"
+        );
+
+        let mut out = TableOutput::open(&OutputTarget::File(path.clone())).unwrap();
+        let e = out
+            .write_all(b"time_s,a_m\n0,dry\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(
+                "line 2, column 'a_m': 'dry' is not a number (the column is written as DOUBLE)"
+            ),
+            "{e}"
+        );
+        drop(out);
+        let out = TableOutput::open(&OutputTarget::File(path.clone())).unwrap();
+        let e = out.commit().unwrap_err().to_string();
+        assert!(e.contains("no header line was written"), "{e}");
+        assert!(!path.exists());
+    }
+
+    /// The Parquet file appears whole or not at all: until commit only the temporary
+    /// file exists, an earlier file of the name stays, and a dropped output leaves nothing.
+    #[test]
+    fn a_parquet_output_is_atomic() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.parquet");
+        std::fs::write(&path, b"earlier").unwrap();
+        let text = sample_table(40_000, 30);
+        let mut out = TableOutput::open(&OutputTarget::File(path.clone())).unwrap();
+        out.write_all(text.as_bytes()).unwrap();
+        // Row groups were written to the temporary file, not to the target.
+        assert_eq!(std::fs::read(&path).unwrap(), b"earlier");
+        drop(out);
+        assert_eq!(std::fs::read(&path).unwrap(), b"earlier");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        let mut out = TableOutput::open(&OutputTarget::File(path.clone())).unwrap();
+        out.write_all(text.as_bytes()).unwrap();
+        out.commit().unwrap();
+        assert_eq!(
+            read_everything(&path.display().to_string()).unwrap(),
+            40_000
+        );
+        // A header and no rows is a valid, empty table.
+        let empty = dir.path().join("e.parquet");
+        let mut out = TableOutput::open(&OutputTarget::File(empty.clone())).unwrap();
+        out.write_all(b"time_s,condition\n").unwrap();
+        out.commit().unwrap();
+        let mut r = ColumnReader::open(&empty.display().to_string(), &["time_s"]).unwrap();
+        assert_eq!(r.headers(), ["time_s", "condition"]);
+        assert_eq!(r.next_row(&mut [0.0]).unwrap(), None);
     }
 }
