@@ -272,10 +272,15 @@ fn guarded<T>(what: impl FnOnce() -> String, f: impl FnOnce() -> Result<T>) -> R
 /// Checks the magic bytes at both ends, so that a file that is not Parquet, or one cut off
 /// (still being written, or truncated), gets a message that says so.
 fn check_magic(f: &mut File, name: &str) -> Result<()> {
-    let len = f
+    let meta = f
         .metadata()
-        .with_context(|| format!("cannot read {name}"))?
-        .len();
+        .with_context(|| format!("cannot read {name}"))?;
+    if meta.is_dir() {
+        bail!(
+            "{name}: a folder, not a Parquet file (a partitioned dataset?): give one of its .parquet files"
+        );
+    }
+    let len = meta.len();
     if len < 12 {
         bail!(
             "{name}: {len} bytes, too short to be a Parquet file (empty, or cut off while being written?)"
@@ -359,9 +364,14 @@ impl ParquetRows {
         let name = path.to_string();
         let mut f = File::open(path).with_context(|| format!("cannot open {path}"))?;
         check_magic(&mut f, &name)?;
-        let file = SerializedFileReader::new(f).with_context(|| {
-            format!("{name}: cannot read the Parquet metadata (a corrupt file?)")
-        })?;
+        let file = guarded(
+            || name.clone(),
+            || {
+                SerializedFileReader::new(f).with_context(|| {
+                    format!("{name}: cannot read the Parquet metadata (a corrupt file?)")
+                })
+            },
+        )?;
         let schema = file.metadata().file_metadata().schema_descr();
         let headers: Vec<String> = schema.columns().iter().map(|c| c.path().string()).collect();
         let columns: Vec<Column> = schema
@@ -1300,6 +1310,13 @@ mod tests {
         let e = open_err(&reference("pyarrow_sensors.parquet"), &["time_s", "nope"]);
         assert!(
             e.contains("pyarrow_sensors.parquet: missing column 'nope' (columns present: time_s, distance_m, speed_mps, ws1_acc_lat_mps2"),
+            "{e}"
+        );
+        let folder = dir.path().join("set.parquet");
+        std::fs::create_dir(&folder).unwrap();
+        let e = open_err(&folder.display().to_string(), &[]);
+        assert!(
+            e.contains("set.parquet: a folder, not a Parquet file (a partitioned dataset?)"),
             "{e}"
         );
         let e = open_err(
