@@ -115,6 +115,8 @@ type RawRow = (u64, f64, [f64; N_SENSORS], f64, f64, Vec<f64>);
 pub struct MeasuredInput {
     reader: ColumnReader,
     name: String,
+    /// How a row is named in messages (`line`, `row`).
+    word: &'static str,
     bound: BoundSensorMap,
     sensor_cols: Vec<usize>,
     extra_cols: Vec<usize>,
@@ -197,6 +199,7 @@ impl MeasuredInput {
             },
             last_speed: f64::NAN,
             last_distance: f64::NAN,
+            word: reader.row_word(),
             reader,
             name,
             bound,
@@ -230,10 +233,11 @@ impl MeasuredInput {
             .collect();
         let lines: Vec<u64> = me.ahead.iter().map(|r| r.0).collect();
         let name = me.name.clone();
+        let word = me.word;
         let (dt, first_t) = match &opts.resample {
             None => (
                 nominal_interval(estimate_interval(&times, |k| {
-                    format!("{name}: line {}", lines[k])
+                    format!("{name}: {word} {}", lines[k])
                 })?),
                 times[0],
             ),
@@ -318,6 +322,11 @@ impl MeasuredInput {
         &self.bound
     }
 
+    /// How a row is named in messages: `line` (CSV) or `row` (Parquet).
+    pub fn row_word(&self) -> &'static str {
+        self.word
+    }
+
     /// The input's name for messages.
     pub fn name(&self) -> &str {
         &self.name
@@ -339,8 +348,9 @@ impl MeasuredInput {
         let time_s = tc.to_si(raw_t);
         if !time_s.is_finite() {
             bail!(
-                "{}: line {line}, column '{}': {raw_t} is not a finite time",
+                "{}: {} {line}, column '{}': {raw_t} is not a finite time",
                 self.name,
+                self.word,
                 tc.column()
             );
         }
@@ -352,16 +362,18 @@ impl MeasuredInput {
         for (k, v) in sensors.iter().enumerate() {
             if v.is_infinite() {
                 bail!(
-                    "{}: line {line}, column '{}': infinite value (leave a cell empty for a gap)",
+                    "{}: {} {line}, column '{}': infinite value (leave a cell empty for a gap)",
                     self.name,
+                    self.word,
                     self.column_of(k)
                 );
             }
             let (limit, cause) = self.limits[k];
             if v.abs() > limit {
                 bail!(
-                    "{}: line {line}, column '{}' ({}): {v} {} is beyond ±{limit} ({cause}; a column in another unit needs a sensor map)",
+                    "{}: {} {line}, column '{}' ({}): {v} {} is beyond ±{limit} ({cause}; a column in another unit needs a sensor map)",
                     self.name,
+                    self.word,
                     self.column_of(k),
                     SENSOR_KEYS[k],
                     if estimator::design::is_gyro(k) {
@@ -414,12 +426,13 @@ impl MeasuredInput {
             self.channels[n + 1] = distance;
             self.channels[n + 2..].copy_from_slice(&extra);
             self.spare.push(extra);
-            let (name, spare, out) = (&self.name, &mut self.spare, &mut self.resampled);
+            let (name, word, spare, out) =
+                (&self.name, self.word, &mut self.spare, &mut self.resampled);
             let rs = self.resampler.as_mut().context("resampling is on")?;
             rs.push(
                 t,
                 &self.channels,
-                || format!("{name}: line {line}"),
+                || format!("{name}: {word} {line}"),
                 |t_out, v| {
                     let mut e = spare.pop().unwrap_or_default();
                     e.clear();
@@ -479,12 +492,12 @@ impl MeasuredInput {
                 let Some(r) = self.next_source_row()? else {
                     return Ok(None);
                 };
-                let name = &self.name;
+                let (name, word) = (&self.name, self.word);
                 let grid = self
                     .grid
                     .as_mut()
                     .context("the time grid is set in `new`")?;
-                let step: GridStep = grid.push(r.1, || format!("{name}: line {}", r.0))?;
+                let step: GridStep = grid.push(r.1, || format!("{name}: {word} {}", r.0))?;
                 if step.restart {
                     let line = r.0;
                     self.held = Some(r);
@@ -534,8 +547,9 @@ impl MeasuredInput {
                 .sensor(f.channel)
                 .map_or(SENSOR_KEYS[f.channel], |(_, c)| c.column());
             self.report.faults.push(format!(
-                "{}: line {line}: {} ({})",
+                "{}: {} {line}: {} ({})",
                 self.name,
+                self.word,
                 f.describe(column),
                 SENSOR_KEYS[f.channel]
             ));

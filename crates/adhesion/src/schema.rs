@@ -221,6 +221,19 @@ pub fn format_adhesion_row(
     line.pop();
 }
 
+/// True for the columns of the toolkit's tables that hold text, not numbers: the
+/// condition names (`ws<i>_adhesion_true` of the sensor CSV, `condition` of the adhesion
+/// CSV, `truth_ws1` of a sweep case file). Every other column is numeric (a Parquet
+/// output writes these as UTF-8 strings and the rest as doubles).
+pub fn is_text_column(name: &str) -> bool {
+    name == "condition"
+        || name == "truth_ws1"
+        || (name.len() == "ws1_adhesion_true".len()
+            && name.starts_with("ws")
+            && name.ends_with("_adhesion_true")
+            && name.as_bytes()[2].is_ascii_digit())
+}
+
 /// Header of a per-case output of `sweep`: the adhesion CSV plus the condition under the
 /// leading wheelset (`truth_ws1`).
 pub fn case_output_header(classes: &[String]) -> String {
@@ -264,6 +277,35 @@ pub fn psd_unit_of(column: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::{psd_unit_of, unit_of};
+
+    /// The text columns are exactly the cells the writers write as names (a Parquet output
+    /// types its columns by `is_text_column`).
+    #[test]
+    fn text_columns_are_the_name_cells() {
+        let sample = vehicle_dynamics::Sample::default();
+        let names = ["dry".to_string()];
+        let header = super::simulate_header();
+        let mut k = 0;
+        super::simulate_cells(&sample, &names, |c| {
+            let text = matches!(c, super::Cell::Name(_));
+            assert_eq!(super::is_text_column(&header[k]), text, "{}", header[k]);
+            k += 1;
+        });
+        assert_eq!(k, header.len());
+        let classes = ["dry".to_string(), "wet".to_string()];
+        let case = super::case_output_header(&classes);
+        let text: Vec<&str> = case
+            .split(',')
+            .filter(|c| super::is_text_column(c))
+            .collect();
+        assert_eq!(text, ["condition", "truth_ws1"]);
+        assert!(
+            super::estimates_header(&["distance_m", "speed_mps"])
+                .split(',')
+                .all(|c| !super::is_text_column(c))
+        );
+        assert!(!super::is_text_column("wsX_adhesion_true"));
+    }
 
     #[test]
     fn units_from_column_suffixes() {

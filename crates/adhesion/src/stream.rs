@@ -191,6 +191,7 @@ pub fn estimate_csv(
     let mut extra = keep_idx.clone();
     extra.extend(truth_idx.iter().flatten());
     let mut input = MeasuredInput::new(reader, &opts.input, &extra)?;
+    let word = input.row_word();
     if !input.has_sensors() {
         bail!(
             "{name}: no sensor column (the 14 sensor columns of `simulate`, or the columns a sensor map names)"
@@ -239,7 +240,7 @@ pub fn estimate_csv(
                 }
                 if has_speed && r.speed_mps.abs() > MAX_SPEED_MPS {
                     bail!(
-                        "{name}: line {}, column '{speed_column}': {} m/s is beyond ±{MAX_SPEED_MPS} m/s (is it in km/h? give its unit in a sensor map)",
+                        "{name}: {word} {}, column '{speed_column}': {} m/s is beyond ±{MAX_SPEED_MPS} m/s (is it in km/h? give its unit in a sensor map)",
                         r.line,
                         r.speed_mps
                     );
@@ -297,7 +298,7 @@ pub fn estimate_csv(
                 runner.finish(&mut waiting, &mut w)?;
                 let d = design(dt, has_speed, &sensors).with_context(|| {
                     format!(
-                        "{name}: line {line}: after a sensor was found faulted, the sensors left"
+                        "{name}: {word} {line}: after a sensor was found faulted, the sensors left"
                     )
                 })?;
                 runner = Runner::new(&d, lag)?;
@@ -493,6 +494,7 @@ pub fn classify_csv(
         input_opts.map = crate::sensor_map::SensorMap::timing_only();
     }
     let mut input = MeasuredInput::new(reader, &input_opts, &extra)?;
+    let word = input.row_word();
     let sensor_mode = !estimates_mode;
     if !input.has_speed() {
         bail!("{name}: classify needs the speed (a speed_mps column, or one a sensor map names)");
@@ -593,7 +595,7 @@ pub fn classify_csv(
             Step::Fault { line, sensors, .. } => {
                 let gains = design(dt, true, &sensors).with_context(|| {
                     format!(
-                        "{name}: line {line}: after a sensor was found faulted, the sensors left"
+                        "{name}: {word} {line}: after a sensor was found faulted, the sensors left"
                     )
                 })?;
                 let (modes, _) = modes_for(opts, dt, &sensors)?;
@@ -608,10 +610,10 @@ pub fn classify_csv(
         if t0.is_nan() {
             t0 = t;
         }
-        check_speed(&format!("{name}: line {line}"), speed)?;
+        check_speed(&format!("{name}: {word} {line}"), speed)?;
         distance = if has_distance {
             if !r.distance_m.is_finite() {
-                bail!("{name}: line {line}: the distance is not a finite number");
+                bail!("{name}: {word} {line}: the distance is not a finite number");
             }
             r.distance_m
         } else if rows == 0 {
@@ -629,7 +631,7 @@ pub fn classify_csv(
         };
         if track_mode && alignment.is_none() && !r.filled {
             bail!(
-                "{name}: line {line}: no track alignment at distance {distance} m (outside the track profile or not finite)"
+                "{name}: {word} {line}: no track alignment at distance {distance} m (outside the track profile or not finite)"
             );
         }
         let c = if sensor_mode {
@@ -639,7 +641,7 @@ pub fn classify_csv(
                 let (first, last) = (ds[0], ds[ds.len() - 1]);
                 if distance - behind < first || distance > last {
                     bail!(
-                        "{name}: line {line}: the sensors at {:.3} … {distance} m are outside the route geometry ({first} … {last} m along distance_m)",
+                        "{name}: {word} {line}: the sensors at {:.3} … {distance} m are outside the route geometry ({first} … {last} m along distance_m)",
                         distance - behind
                     );
                 }
@@ -656,7 +658,7 @@ pub fn classify_csv(
             } else {
                 if let Some(k) = (0..4).find(|&k| r.extra[k].is_nan()) {
                     bail!(
-                        "{name}: line {line}: the estimated torque {} is empty or NaN",
+                        "{name}: {word} {line}: the estimated torque {} is empty or NaN",
                         torque_names[k]
                     );
                 }
@@ -680,7 +682,7 @@ pub fn classify_csv(
     let mut report = input.report().clone();
     if let Some(line) = lost_gyros {
         report.faults.push(format!(
-            "{name}: line {line}: {NO_WHEELSET_GYRO}; the rows from here on are not to be trusted"
+            "{name}: {word} {line}: {NO_WHEELSET_GYRO}; the rows from here on are not to be trusted"
         ));
     }
     Ok(ClassifySummary {

@@ -12,6 +12,10 @@ mod evaluate;
 mod fit_prior;
 mod map;
 mod measured;
+#[cfg(not(feature = "parquet"))]
+mod no_parquet;
+#[cfg(feature = "parquet")]
+mod parquet;
 mod pipeline;
 mod readme;
 mod run;
