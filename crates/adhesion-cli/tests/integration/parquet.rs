@@ -203,7 +203,8 @@ fn a_failed_run_leaves_no_half_written_parquet() {
     let (_, csv, _) = runs();
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(csv).unwrap();
-    // Row 1200 gets a time that breaks the uniform step.
+    // Row 1200 jumps to 999 s (a long gap: the filter restarts there) and the next row
+    // goes back in time: refused half-way, at that row.
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
     let mut cells: Vec<String> = lines[1200].split(',').map(String::from).collect();
     cells[0] = "999".into();
@@ -213,7 +214,10 @@ fn a_failed_run_leaves_no_half_written_parquet() {
     let out = dir.path().join("est.parquet");
     std::fs::write(&out, b"earlier").unwrap();
     let e = fail(&["estimate", "-i", s(&bad), "-o", s(&out)]);
-    assert!(e.contains("line 1201: non-uniform time step"), "{e}");
+    assert!(
+        e.contains("line 1202: time_s = 6 is before the previous row's 999 (out of order)"),
+        "{e}"
+    );
     assert_eq!(std::fs::read(&out).unwrap(), b"earlier");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
 }
