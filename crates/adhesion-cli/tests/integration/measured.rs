@@ -8,6 +8,7 @@
 //! other tool.
 #![allow(clippy::unwrap_used)]
 
+use adhesion::sensor_map::SENSOR_KEYS as ALL_KEYS;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -50,6 +51,23 @@ fn recorded() -> &'static Path {
             "simulate",
             "--scenario",
             s(&scenario),
+            "-q",
+            "--output",
+            s(&p),
+        ]);
+        p
+    })
+}
+
+/// The recorded run's classification through the toolkit's own layout, once.
+fn clean_adhesion() -> &'static Path {
+    static OUT: OnceLock<PathBuf> = OnceLock::new();
+    OUT.get_or_init(|| {
+        let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join("measured_main_job.adhesion.csv");
+        ok(&[
+            "classify",
+            "--input",
+            s(recorded()),
             "-q",
             "--output",
             s(&p),
@@ -204,15 +222,7 @@ fn accuracy(adhesion: &Path) -> f64 {
 fn a_logger_file_classifies_like_the_clean_file() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let clean = d.join("clean.adhesion.csv");
-    ok(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "-q",
-        "--output",
-        s(&clean),
-    ]);
+    let clean = clean_adhesion();
     let logger = write_logger(
         d,
         "logger.csv",
@@ -241,7 +251,7 @@ fn a_logger_file_classifies_like_the_clean_file() {
         "{err}"
     );
     assert!(err.contains("missing samples filled with NaN"), "{err}");
-    let (a_clean, a_logger) = (accuracy(&clean), accuracy(&out));
+    let (a_clean, a_logger) = (accuracy(clean), accuracy(&out));
     eprintln!("accuracy clean {a_clean:.4}, logger {a_logger:.4}");
     assert!(
         (a_clean - a_logger).abs() <= 0.01,
@@ -298,7 +308,16 @@ fn identity_map(keys: &[&str]) -> String {
     m
 }
 
-use adhesion::sensor_map::SENSOR_KEYS as ALL_KEYS;
+/// A map of the toolkit's own column names for the sensors `keep` accepts.
+fn identity_map_where(keep: impl Fn(&str) -> bool) -> String {
+    identity_map(
+        &ALL_KEYS
+            .iter()
+            .copied()
+            .filter(|k| keep(k))
+            .collect::<Vec<_>>(),
+    )
+}
 
 /// `classify` of the recorded run through `map` into `out`: (success, stderr).
 fn classify_mapped(map: &Path, out: &Path) -> (bool, String) {
@@ -331,32 +350,14 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
         ),
         "{err}"
     );
-    let clean = d.join("clean.adhesion.csv");
-    ok(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "-q",
-        "--output",
-        s(&clean),
-    ]);
-    let (a, b) = (accuracy(&clean), accuracy(&out));
+    let clean = clean_adhesion();
+    let (a, b) = (accuracy(clean), accuracy(&out));
     eprintln!("accuracy full {a:.4}, without body sensors {b:.4}");
     // The bar of the logger acceptance (1 point): measured 0.03 point apart.
     assert!((a - b).abs() <= 0.01, "{a} vs {b}");
 
     // One wheelset gyro absent: the indicator sums run over the other three.
-    std::fs::write(
-        &map,
-        identity_map(
-            &ALL_KEYS
-                .iter()
-                .copied()
-                .filter(|k| *k != "ws3_yaw_rate")
-                .collect::<Vec<_>>(),
-        ),
-    )
-    .unwrap();
+    std::fs::write(&map, identity_map_where(|k| k != "ws3_yaw_rate")).unwrap();
     let (done, err) = classify_mapped(&map, &out);
     assert!(done, "{err}");
     assert!(
@@ -366,17 +367,7 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
 
     // Accelerometers only: the estimator's observability check refuses, naming what is
     // missing; no output is written.
-    std::fs::write(
-        &map,
-        identity_map(
-            &ALL_KEYS
-                .iter()
-                .copied()
-                .filter(|k| k.ends_with("acc_lat"))
-                .collect::<Vec<_>>(),
-        ),
-    )
-    .unwrap();
+    std::fs::write(&map, identity_map_where(|k| k.ends_with("acc_lat"))).unwrap();
     let gone = d.join("accs.adhesion.csv");
     let (done, err) = classify_mapped(&map, &gone);
     assert!(!done, "{err}");
@@ -391,13 +382,7 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
     // cannot (measured 45 % on the held-out grid): refused with the reason.
     std::fs::write(
         &map,
-        identity_map(
-            &ALL_KEYS
-                .iter()
-                .copied()
-                .filter(|k| !(k.starts_with("ws") && k.ends_with("yaw_rate")))
-                .collect::<Vec<_>>(),
-        ),
+        identity_map_where(|k| !(k.starts_with("ws") && k.ends_with("yaw_rate"))),
     )
     .unwrap();
     let (done, err) = classify_mapped(&map, &gone);
@@ -496,16 +481,8 @@ fn non_uniform_data_are_resampled() {
         s(&out),
     ]);
     assert!(!err.contains("filled"), "{err}");
-    let clean = d.join("clean.adhesion.csv");
-    ok(&[
-        "classify",
-        "--input",
-        s(recorded()),
-        "-q",
-        "--output",
-        s(&clean),
-    ]);
-    let (a, b) = (accuracy(&clean), accuracy(&out));
+    let clean = clean_adhesion();
+    let (a, b) = (accuracy(clean), accuracy(&out));
     eprintln!("accuracy 200 Hz {a:.4}, every third row missing and resampled {b:.4}");
     // The same 1-point bar: measured 0.03 point apart (linear interpolation of a 5 ms
     // hole loses little below the 20 Hz the chain uses).
