@@ -186,6 +186,16 @@ accept-real:
         --irregularity-levels low,high --quiet --output out/heldout-geometry.csv
     {{cli}} summarize --input out/heldout-geometry.csv --output out/heldout-geometry.md
 
+# Issue #15's sensor-layout study (~12 min on 2 cores): the held-out grid of `accept` per
+# sensor layout; docs/classify.md "Sensor layouts".
+accept-layouts:
+    mkdir -p out
+    {{cli}} sweep --conditions dry,wet,low,very-low,patches --speeds 20,30,40,50 --irregularity-scales 0.5,1,2 \
+        --seeds 1..2 --duration 120 --quiet \
+        --sensor-layouts full,no-body,no-bogie,no-bogie-gyros,wheelsets-only,no-ws1-gyro,no-wheelset-gyros \
+        --output out/layouts.csv
+    {{cli}} summarize --input out/layouts.csv --output out/layouts.md
+
 # Studies (crate studies/, not product code; options in each file's header and studies/README.md).
 
 # Coupled force prior per condition vs pooled, lag, weighting (env SPEED=30, TSEEDS=1,6,7).
