@@ -94,5 +94,5 @@ pub use fuzzy::{
 pub use imm::Imm;
 pub use indicators::{IndicatorBank, IndicatorParams, Indicators};
 pub use linear::LinearModel;
-pub use modes::{ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig};
+pub use modes::{BankPrefilter, ModeModels, ModeOutput, ModeTracker, ModeTrackerConfig};
 pub use traversal::{CompareParams, TraversalComparison, compare_runs};

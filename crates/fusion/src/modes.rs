@@ -75,11 +75,32 @@
 //! its predicted `S_j,kk`, takes the **smallest** ratio over the models (the best model's
 //! ratio is ≈ 1 when the design noise is right; a wrong model's is larger, so the
 //! minimum never mistakes model error for noise), `λ_k = max(1, min_j ratio_jk)`, and
-//! evaluates every likelihood and bank energy with the innovations scaled by `1/√λ_k` —
+//! evaluates every IMM likelihood with the innovations scaled by `1/√λ_k` —
 //! i.e. with `S_j` replaced by `Λ^½ S_j Λ^½`, the same scaling for every model (so
 //! `ln det Λ` cancels in the mode probabilities). The state updates are unchanged.
 //! `λ_k ≥ 1` only: on sensors as good as the design it stays at 1 and nothing changes.
 //! `noise_adaptation_s = 0` turns it off.
+//!
+//! # Bank pre-filter (a pass band for the bank)
+//! The bank's filters see every sensor through a Butterworth low-pass (default 4th
+//! order at 10 Hz, [`BankPrefilter`]); the IMM sees the raw sensors. Low-cost sensors
+//! carry broad-band content the models cannot know above the vehicle's dynamic band:
+//! axle-box vertical vibration (tens of m/s² at tens of Hz) coupled into the lateral
+//! axis by a 1–2 % mounting misalignment, quantisation, and more white noise than the
+//! design. The bank's window energy `Σ min(e_j, cap)` sums these samples at full weight
+//! in every model; the pre-filter keeps the band where the models differ — the
+//! kinematic oscillation at `V / 10 m`, at most 6 Hz at the 60 m/s top design speed,
+//! passed with a gain above 0.996 and a delay of ≈ 42 ms (≈ 8 samples at 200 Hz), the
+//! same on every sensor — and removes the rest. A common delay is consistent with the
+//! linear models (they then track the state of 42 ms earlier), so the models are left
+//! unchanged. Measured on the held-out straight-track grid (seeds 1–2, speeds 20–50 m/s,
+//! ERRI low and high × 0.5/1/2, 240 cases of 120 s; docs/modes.md): bank accuracy
+//! 89.0 → 91.2 % with ideal sensors and 78.7 → 88.1 % with the `mems` sensor preset.
+//! The same filter in front of the IMM was measured too and not kept: with ideal sensors
+//! its accuracy fell 85.1 → 81.3 % (wet at 40–50 m/s on rough track called dry: the
+//! models' creep damping acts above 10 Hz, where the IMM's likelihoods still discriminate).
+//! The filter starts settled on the first complete sample (no start-up transient from
+//! sensor offsets), holds its state across a gap, and restarts with [`ModeTracker::reset`].
 //!
 //! # Missing data
 //! If any used sensor value is NaN or infinite, the measurement update is skipped for
@@ -94,6 +115,7 @@ use std::sync::Arc;
 use contact_model::Preset;
 use estimator::{AdhesionModel, ModeDesign};
 use nalgebra::{DMatrix, DVector};
+use postproc::iir::{Biquad, butterworth_low_pass};
 use vehicle_dynamics::Vehicle;
 
 use crate::FusionError;
@@ -113,6 +135,34 @@ pub const DEFAULT_NOISE_ADAPTATION_S: f64 = 10.0;
 /// Default [`ModeTrackerConfig::energy_cap`]: 3·m for the 14 sensors (the χ²₁₄
 /// distribution exceeds 42 with probability ≈ 1e-4).
 pub const DEFAULT_ENERGY_CAP: f64 = 42.0;
+
+/// Default [`BankPrefilter::cutoff_hz`] (project choice, measured in the module docs
+/// "Bank pre-filter"): 10 Hz, above the kinematic band (≤ 6 Hz at 60 m/s) with room for
+/// the filter's roll-off, below the axle-box vibration band of tens of Hz.
+pub const DEFAULT_BANK_PREFILTER_HZ: f64 = 10.0;
+
+/// Default [`BankPrefilter::order`] (project choice): 4, gain ≥ 0.996 up to 6 Hz and
+/// −24 dB per octave above 10 Hz (8th order at 15 Hz was measured too: bank 90.3 % ideal,
+/// 85.8 % `mems`).
+pub const DEFAULT_BANK_PREFILTER_ORDER: usize = 4;
+
+/// The low-pass in front of the bank's filters (module docs, "Bank pre-filter").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BankPrefilter {
+    /// Cut-off \[Hz\], above 0 and below 0.45 × the design sample rate.
+    pub cutoff_hz: f64,
+    /// Butterworth order: even, 2 ..= 8.
+    pub order: usize,
+}
+
+impl Default for BankPrefilter {
+    fn default() -> Self {
+        Self {
+            cutoff_hz: DEFAULT_BANK_PREFILTER_HZ,
+            order: DEFAULT_BANK_PREFILTER_ORDER,
+        }
+    }
+}
 
 /// Everything a [`ModeTracker`] is built from.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,6 +188,9 @@ pub struct ModeTrackerConfig {
     /// Time constant of the adaptive innovation scaling \[s\], 0 (off) or in
     /// [0.1, 1e4]. See the module docs, "Noise the models do not know".
     pub noise_adaptation_s: f64,
+    /// The low-pass in front of the bank's filters; None = the raw sensors. See the
+    /// module docs, "Bank pre-filter".
+    pub bank_prefilter: Option<BankPrefilter>,
 }
 
 impl ModeTrackerConfig {
@@ -166,6 +219,7 @@ impl ModeTrackerConfig {
             imm_probability_floor: DEFAULT_PROBABILITY_FLOOR,
             energy_cap: DEFAULT_ENERGY_CAP,
             noise_adaptation_s: DEFAULT_NOISE_ADAPTATION_S,
+            bank_prefilter: Some(BankPrefilter::default()),
         }
     }
 }
@@ -248,6 +302,8 @@ pub struct ModeModels {
     cap: f64,
     /// EWMA weight of the adaptive innovation scaling per sample (0 = off).
     adapt_alpha: f64,
+    /// The bank's pre-filter sections (empty = none).
+    prefilter: Vec<Biquad>,
 }
 
 impl ModeModels {
@@ -316,6 +372,33 @@ impl ModeModels {
         } else {
             (1.0 / (tau * config.design.sample_rate_hz)).min(1.0)
         };
+        let prefilter = match config.bank_prefilter {
+            None => Vec::new(),
+            Some(p) => {
+                let fs = config.design.sample_rate_hz;
+                if !(p.cutoff_hz.is_finite() && p.cutoff_hz > 0.0 && p.cutoff_hz < 0.45 * fs) {
+                    return Err(FusionError::InvalidSetting {
+                        field: "bank_prefilter.cutoff_hz",
+                        value: p.cutoff_hz,
+                        expected: format!("(0, {}) Hz (0.45 × the sample rate)", 0.45 * fs),
+                    });
+                }
+                if !(p.order.is_multiple_of(2) && (2..=8).contains(&p.order)) {
+                    return Err(FusionError::InvalidSetting {
+                        field: "bank_prefilter.order",
+                        value: p.order as f64,
+                        expected: "an even order in 2 ..= 8".to_owned(),
+                    });
+                }
+                butterworth_low_pass(p.order, p.cutoff_hz, 1.0 / fs).map_err(|source| {
+                    FusionError::InvalidSetting {
+                        field: "bank_prefilter",
+                        value: p.cutoff_hz,
+                        expected: source.to_string(),
+                    }
+                })?
+            }
+        };
         let mut filters = Vec::with_capacity(r * speeds.len());
         let mut sensors = Vec::new();
         let mut n = 0;
@@ -351,6 +434,7 @@ impl ModeModels {
             floor,
             cap,
             adapt_alpha,
+            prefilter,
         })
     }
 
@@ -444,6 +528,11 @@ pub struct ModeTracker {
     filled: usize,
     since_recompute: usize,
     z: DVector<f64>,
+    /// The bank's (pre-filtered) sensor values.
+    z_bank: DVector<f64>,
+    /// Pre-filter states, `[k * sections + i]`; started on the first complete sample.
+    prefilter_state: Vec<[f64; 2]>,
+    prefilter_started: bool,
     x_pred: DVector<f64>,
     nu: DVector<f64>,
     nu_scaled: DVector<f64>,
@@ -499,6 +588,9 @@ impl ModeTracker {
             filled: 0,
             since_recompute: 0,
             z: DVector::zeros(m),
+            z_bank: DVector::zeros(m),
+            prefilter_state: vec![[0.0; 2]; m * models.prefilter.len()],
+            prefilter_started: false,
             x_pred: DVector::zeros(n),
             nu: DVector::zeros(m),
             nu_scaled: DVector::zeros(m),
@@ -522,6 +614,34 @@ impl ModeTracker {
     /// Back to the initial state (models kept).
     pub fn reset(&mut self) {
         *self = Self::from_models(Arc::clone(&self.models));
+    }
+
+    /// `z_bank` ← the pre-filtered `z` (a copy without a pre-filter). The sections start
+    /// settled on the first complete sample.
+    fn prefilter_bank(&mut self, sections: &[Biquad]) {
+        let n = sections.len();
+        if n == 0 {
+            self.z_bank.copy_from(&self.z);
+            return;
+        }
+        if !self.prefilter_started {
+            for (k, &z) in self.z.iter().enumerate() {
+                // Each section settles on the DC output of the ones before it.
+                let mut x = z;
+                for (i, q) in sections.iter().enumerate() {
+                    self.prefilter_state[k * n + i] = q.settled_state(x);
+                    x *= q.dc_gain();
+                }
+            }
+            self.prefilter_started = true;
+        }
+        for (k, (zb, &z)) in self.z_bank.iter_mut().zip(self.z.iter()).enumerate() {
+            let mut x = z;
+            for (i, q) in sections.iter().enumerate() {
+                x = q.step(&mut self.prefilter_state[k * n + i], x);
+            }
+            *zb = x;
+        }
     }
 
     /// Samples processed.
@@ -680,7 +800,10 @@ impl ModeTracker {
             self.probs.copy_from_slice(&self.c_bar);
         }
 
-        // Bank: independent stationary filters.
+        // Bank: independent stationary filters, on the pre-filtered sensors.
+        if valid {
+            self.prefilter_bank(&models.prefilter);
+        }
         let slot = self.head * r;
         for (j, f) in filters.iter().enumerate() {
             self.x_pred.gemv(1.0, &f.phi, &self.bank_x[j], 0.0);
@@ -688,7 +811,7 @@ impl ModeTracker {
             if valid {
                 let e = innovate(
                     f,
-                    &self.z,
+                    &self.z_bank,
                     &self.x_pred,
                     None,
                     [&mut self.nu, &mut self.nu_scaled, &mut self.s_inv_nu],

@@ -11,7 +11,8 @@ use contact_model::AdhesionSet;
 use estimator::AdhesionModel;
 use fusion::modes::{N_SENSOR_VALUES, sojourn_transition};
 use fusion::{
-    BankParams, FusionError, LinearModel, ModeModels, ModeTracker, ModeTrackerConfig, ModelBank,
+    BankParams, BankPrefilter, FusionError, LinearModel, ModeModels, ModeTracker,
+    ModeTrackerConfig, ModelBank,
 };
 use nalgebra::{DMatrix, DVector};
 use vehicle_dynamics::scenario::ScenarioFile;
@@ -21,14 +22,15 @@ use crate::common;
 use common::Normal;
 
 /// Models at 30 m/s only (fast to build), presets, default settings but **without the
-/// sensor-bias states** (and so without bias rates) and without the adaptive innovation
-/// scaling: the tracker's mechanics against the models of docs/modes.md as they were
-/// measured there (ideal sensors). The shipped design (bias states on) is measured by
-/// `shipped_design_on_the_polach_simulator`.
+/// sensor-bias states** (and so without bias rates), without the adaptive innovation
+/// scaling and without the bank pre-filter: the tracker's mechanics against the models
+/// of docs/modes.md as they were measured there (ideal sensors). The shipped design (bias
+/// states on) is measured by `shipped_design_on_the_polach_simulator`.
 fn config_30() -> ModeTrackerConfig {
     let mut c = ModeTrackerConfig {
         design_speeds_mps: vec![30.0],
         noise_adaptation_s: 0.0,
+        bank_prefilter: None,
         ..ModeTrackerConfig::presets()
     };
     c.design.sensor_bias.enabled = false;
@@ -425,6 +427,22 @@ fn bad_configurations_are_rejected() {
         }),
         "imm_probability_floor"
     );
+    for (cutoff_hz, order, name) in [
+        (90.0, 4, "bank_prefilter.cutoff_hz"),
+        (0.0, 4, "bank_prefilter.cutoff_hz"),
+        (f64::NAN, 4, "bank_prefilter.cutoff_hz"),
+        (10.0, 3, "bank_prefilter.order"),
+        (10.0, 10, "bank_prefilter.order"),
+    ] {
+        assert_eq!(
+            field(ModeTrackerConfig {
+                bank_prefilter: Some(BankPrefilter { cutoff_hz, order }),
+                ..base.clone()
+            }),
+            name,
+            "{cutoff_hz} Hz, order {order}"
+        );
+    }
     assert!(matches!(
         ModeModels::new(
             &v,
@@ -455,6 +473,91 @@ fn bad_configurations_are_rejected() {
         ),
         Err(FusionError::InvalidWindow { .. })
     ));
+}
+
+/// Bank accuracy (after 5 s) on `data` of the model of class `truth`, with or without
+/// the default pre-filter.
+fn bank_accuracy(models: &Arc<ModeModels>, data: &[[f64; N_SENSOR_VALUES]], truth: usize) -> f64 {
+    let mut tracker = ModeTracker::from_models(Arc::clone(models));
+    let mut ok = 0usize;
+    for (k, z) in data.iter().enumerate() {
+        let out = tracker.update(z, 30.0);
+        if k >= 1000 {
+            ok += usize::from(out.bank_mode == truth);
+        }
+    }
+    ok as f64 / (data.len() - 1000) as f64
+}
+
+#[test]
+fn bank_prefilter_removes_vibration_above_the_dynamic_band() {
+    // Data of each linear model (30 m/s, 20 s) plus, on the four wheelset
+    // accelerometers, axle-box-like vibration the models do not know: 16 sinusoids
+    // between 25 and 40 Hz with seeded phases, 0.1 m/s² rms per sensor (5× the design
+    // noise: a 5 m/s² vertical vibration through a 2 % misalignment, the `mems`
+    // preset's order of magnitude). Without the pre-filter the bank's energies are
+    // dominated by it; with the default pre-filter (4th order, 10 Hz: −43 dB at 25 Hz)
+    // the bank chooses as on clean data.
+    let vehicle = Vehicle::mk3();
+    let raw_config = config_30();
+    let filtered_config = ModeTrackerConfig {
+        bank_prefilter: Some(BankPrefilter::default()),
+        ..config_30()
+    };
+    let raw = Arc::new(ModeModels::new(&vehicle, &raw_config).unwrap());
+    let filtered = Arc::new(ModeModels::new(&vehicle, &filtered_config).unwrap());
+    let mut phases = Normal::new(99);
+    let tones: Vec<(f64, [f64; 4])> = (0..16)
+        .map(|i| {
+            let f = 25.0 + 15.0 * f64::from(i) / 15.0;
+            (f, std::array::from_fn(|_| phases.sample() * 3.0))
+        })
+        .collect();
+    // Amplitude per tone so that the sum has rms 0.1: 16 · a²/2 = 0.01.
+    let a = (0.02f64 / 16.0).sqrt();
+    let (mut raw_acc, mut filtered_acc, mut clean_acc) = (vec![], vec![], vec![]);
+    for (truth, (_, slope)) in raw_config.conditions.iter().enumerate() {
+        let gen_model = AdhesionModel::new(&vehicle, *slope, 30.0, &raw_config.design).unwrap();
+        let clean = linear_data(&gen_model, 4000, 30 + truth as u64);
+        let shaken: Vec<[f64; N_SENSOR_VALUES]> = clean
+            .iter()
+            .enumerate()
+            .map(|(n, z)| {
+                let t = n as f64 / 200.0;
+                let mut z = *z;
+                for (k, v) in z.iter_mut().take(4).enumerate() {
+                    *v += tones
+                        .iter()
+                        .map(|(f, ph)| a * (std::f64::consts::TAU * f * t + ph[k]).sin())
+                        .sum::<f64>();
+                }
+                z
+            })
+            .collect();
+        clean_acc.push(bank_accuracy(&filtered, &clean, truth));
+        raw_acc.push(bank_accuracy(&raw, &shaken, truth));
+        filtered_acc.push(bank_accuracy(&filtered, &shaken, truth));
+    }
+    // Measured: clean pre-filtered 1.000 for all four; shaken raw 1.000 / 0.997 / 0.788 /
+    // 0.420; shaken pre-filtered 1.000 for all four.
+    for truth in 0..4 {
+        assert!(
+            clean_acc[truth] >= 0.99,
+            "class {truth}: clean {}",
+            clean_acc[truth]
+        );
+        assert!(
+            filtered_acc[truth] >= 0.99,
+            "class {truth}: shaken, pre-filtered {}",
+            filtered_acc[truth]
+        );
+    }
+    // The disturbance is one that matters: without the pre-filter the bank loses low
+    // and very low (the pair whose energies differ least).
+    assert!(
+        raw_acc[2] < 0.9 && raw_acc[3] < 0.9,
+        "shaken, raw: {raw_acc:?}"
+    );
 }
 
 #[test]
@@ -491,7 +594,7 @@ fn bank_energies_are_capped_per_sample() {
 #[test]
 fn shipped_design_on_the_polach_simulator() {
     // The shipped design (bias and bias-rate states per sensor, adaptive innovation
-    // scaling) on the same Polach runs as `bank_picks_the_true_condition_on_the_polach_
+    // scaling, bank pre-filter) on the same Polach runs as `bank_picks_the_true_condition_on_the_polach_
     // simulator` (30 m/s, 25 s, seed 7, scored after 10 s). The bias states take part of
     // the low-frequency difference between the low and very-low models as sensor bias:
     // the bank's very-low accuracy falls (measured in the comments; thresholds = measured
@@ -505,8 +608,9 @@ fn shipped_design_on_the_polach_simulator() {
     let models = Arc::new(ModeModels::new(&vehicle, &config).unwrap());
     // (bank, IMM argmax) minimum accuracies per condition.
     // Measured: dry 1.000 / 1.000, wet 1.000 / 0.999, low 1.000 / 0.999, very low
-    // 0.378 / 0.932 (without bias states the bank's very low is ≥ 0.5, the test above).
-    let minimum = [(0.95, 0.95), (0.95, 0.95), (0.95, 0.95), (0.33, 0.88)];
+    // 0.747 / 0.932 (without bias states the bank's very low is ≥ 0.5, the test above;
+    // with bias states but without the bank pre-filter it was 0.378).
+    let minimum = [(0.95, 0.95), (0.95, 0.95), (0.95, 0.95), (0.70, 0.88)];
     for (truth, (name, _)) in config.conditions.iter().enumerate() {
         let (b, i) = polach_accuracy(&models, name, truth);
         eprintln!("{name}: bank {b:.3}, IMM {i:.3}");
