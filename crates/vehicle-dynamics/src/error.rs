@@ -78,6 +78,15 @@ pub enum VehicleError {
         /// The name given.
         name: String,
     },
+    /// A vehicle fingerprint that is not 16 hexadecimal digits
+    /// ([`crate::identity::Fingerprint`]).
+    #[error(
+        "'{text}' is not a vehicle fingerprint (16 hexadecimal digits, as the toolkit writes it)"
+    )]
+    Fingerprint {
+        /// The text given.
+        text: String,
+    },
     /// Track geometry (curvature and cant) that is not usable.
     #[error("track geometry: {0}")]
     TrackGeometry(String),

@@ -7,6 +7,8 @@
 //! conditions along the track; and the inertial sensors of the default layout.
 //!
 //! * [`params`]: vehicle parameters (TOML), the bundled BR Mk3 ([`VehicleParams::mk3`]).
+//! * [`identity`]: a vehicle's name and the fingerprint of its parameters
+//!   ([`VehicleId`]), recorded by every vehicle-specific artefact.
 //! * [`model`]: equations of motion, wheel/rail forces, the linearised state-space model
 //!   and the estimator's design model (the vehicle without wheel/rail terms).
 //! * [`irregularity`]: ERRI B176 synthesis and measured profiles.
@@ -43,6 +45,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod error;
+pub mod identity;
 pub mod irregularity;
 pub mod model;
 pub mod params;
@@ -52,6 +55,7 @@ pub mod simulate;
 pub mod track;
 
 pub use error::VehicleError;
+pub use identity::{Fingerprint, VehicleId};
 pub use irregularity::{IrregularityLevel, TrackProfile};
 pub use model::{
     BODY_LAT, BODY_YAW, GRAVITY_MPS2, N_DOF, N_SITES, N_STATES, N_WHEELSETS, SITE_NAMES,

@@ -474,6 +474,12 @@ impl Vehicle {
     pub fn params(&self) -> &VehicleParams {
         &self.params
     }
+    /// The vehicle's id: its name and the fingerprint of the parameters it was built from
+    /// ([`VehicleParams::id`]; [`Vehicle::with_contact`] and [`Vehicle::without_flange`],
+    /// variants for checks, keep it).
+    pub fn id(&self) -> crate::VehicleId {
+        self.params.id()
+    }
     /// The wheel/rail description.
     pub fn wheel_rail(&self) -> &WheelRail {
         &self.wheel_rail

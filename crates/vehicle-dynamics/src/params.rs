@@ -15,6 +15,21 @@
 //! | `contact.*` | Pa, -, m | see [`ContactParams`] | | steel, representative |
 //! | `flange.clearance_m` | m | (0, 0.05] | 0.0075 | representative |
 //! | `flange.stiffness_n_per_m` | N/m | [0, 1e9] | 3e7 | representative |
+//!
+//! ## Topology: one coach, 2 bogies, 4 wheelsets, 14 sensors
+//!
+//! The file has no key for the number of wheelsets, bogies or sensors, and unknown keys
+//! are refused by name: a vehicle of another topology cannot be written (a key such as
+//! `wheelsets = 6` is refused as unknown). The count is fixed on purpose: the model's
+//! state vector ([`crate::N_DOF`], [`crate::N_WHEELSETS`], [`crate::N_SITES`]), the
+//! estimator's 14-sensor design model and 8 force channels and the classifier's
+//! per-wheelset indicators are fixed-size arrays in three crates (no allocation in the
+//! per-sample loops), and the CSV schemas have one column per wheelset and sensor.
+//! Another topology is a change of those crates, not of a vehicle file
+//! (`docs/file-formats.md`, "Vehicle TOML").
+//!
+//! Every vehicle has an id ([`VehicleParams::id`]): its name and the fingerprint of
+//! the values parsed here ([`crate::identity`]).
 
 use crate::error::{VehicleError, check_range};
 use serde::{Deserialize, Serialize};
@@ -361,5 +376,33 @@ impl VehicleParams {
     /// Static load on one wheel \[N\] (total weight over eight wheels; g = 9.81 m/s²).
     pub fn wheel_load_n(&self) -> f64 {
         self.total_mass_kg() * crate::GRAVITY_MPS2 / 8.0
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// Another topology cannot be written: a key for a count of wheelsets, bogies or
+    /// sensors is refused by name (module docs, "Topology").
+    #[test]
+    fn another_topology_cannot_be_written() {
+        for (table, key) in [
+            ("", "wheelsets = 6"),
+            ("[geometry]", "bogies = 3"),
+            ("[geometry]", "n_wheelsets = 6"),
+            ("", "sensors = 20"),
+        ] {
+            let text = if table.is_empty() {
+                format!("{key}\n{MK3_TOML}")
+            } else {
+                MK3_TOML.replace(table, &format!("{table}\n{key}"))
+            };
+            assert_ne!(text, MK3_TOML);
+            let e = VehicleParams::from_toml_str(&text).unwrap_err().to_string();
+            let name = key.split(" = ").next().unwrap();
+            assert!(e.contains(&format!("unknown field `{name}`")), "{e}");
+        }
     }
 }
