@@ -377,7 +377,7 @@ pub struct TractionArgs {
     #[arg(long, value_enum)]
     pub fit: Option<FitChoice>,
     /// Vehicle TOML for conicity, rolling radius and contact semi-spacing; default the
-    /// bundled BR Mk3 (λ 0.15, r0 0.457 m, l 0.75 m).
+    /// bundled BR Mk3 (fixtures/vehicles/mk3.toml).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Name of the speed column [m/s].

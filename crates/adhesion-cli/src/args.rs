@@ -39,6 +39,26 @@ pub struct ClassifyOptions {
     pub no_imm: bool,
 }
 
+/// Artefacts made for another vehicle (flattened into the commands that load a
+/// calibration, a speed schedule or a tuning: `estimate`, `classify`, `run`, `sweep`,
+/// `calibrate`).
+#[derive(Debug, Args, Clone, Default)]
+pub struct VehicleCheckArgs {
+    /// Use a calibration, speed schedule or tuning made for another vehicle than the one
+    /// in use (or one that records no vehicle), with a warning, instead of refusing it:
+    /// for studies of what a mismatch costs, not for detection (docs/file-formats.md,
+    /// "Vehicle records").
+    #[arg(long)]
+    pub allow_vehicle_mismatch: bool,
+}
+
+impl VehicleCheckArgs {
+    /// The library's policy.
+    pub fn policy(&self) -> adhesion::vehicle::MismatchPolicy {
+        adhesion::vehicle::MismatchPolicy::allowing(self.allow_vehicle_mismatch)
+    }
+}
+
 /// How measured data are read (flattened into `estimate` and `classify`):
 /// docs/file-formats.md "Sensor map" and "Measured data: timing, resampling, dead sensors".
 #[derive(Debug, Args, Clone)]
@@ -291,9 +311,9 @@ pub struct CreepCurveArgs {
     #[arg(long, default_value_t = adhesion::creep::defaults::SPEED_MPS, value_parser = float_in(0.0, 150.0, "m/s"))]
     pub speed: f64,
 
-    /// Normal load Q on the contact [N], (0, 1e6]. Default: a Mk3 coach wheel, about
-    /// 36 t / 8 wheels.
-    #[arg(long, default_value_t = adhesion::creep::defaults::NORMAL_LOAD_N, value_parser = float_above(0.0, 1e6, "N"))]
+    /// Normal load Q on the contact [N], (0, 1e6]. Default: the static wheel load of the
+    /// bundled Mk3 (fixtures/vehicles/mk3.toml: its weight over eight wheels).
+    #[arg(long, default_value_t = adhesion::creep::defaults::normal_load_n(), value_parser = float_above(0.0, 1e6, "N"))]
     pub normal_load: f64,
 
     /// Contact semi-axes A,B [m] (A along the track, B lateral), each in (0, 0.1]. If
@@ -301,29 +321,30 @@ pub struct CreepCurveArgs {
     #[arg(long, value_parser = parse_semi_axes)]
     pub semi_axes: Option<(f64, f64)>,
 
-    /// Hertz: wheel rolling radius [m], (0, 2].
-    #[arg(long, default_value_t = adhesion::creep::defaults::WHEEL_RADIUS_M, value_parser = float_above(0.0, 2.0, "m"))]
+    /// Hertz: wheel rolling radius [m], (0, 2]. Default: the bundled Mk3's (as every
+    /// default below: fixtures/vehicles/mk3.toml).
+    #[arg(long, default_value_t = adhesion::creep::defaults::wheel_radius_m(), value_parser = float_above(0.0, 2.0, "m"))]
     pub wheel_radius: f64,
 
     /// Hertz: wheel tread transverse radius [m] (negative for a concave, worn tread);
-    /// omit for a conical tread.
+    /// omit for a conical tread. Default: the bundled Mk3's (a conical tread).
     #[arg(long, value_parser = float_in(-100.0, 100.0, "m"))]
     pub wheel_profile_radius: Option<f64>,
 
     /// Hertz: rail head transverse (crown) radius [m], (0, 100].
-    #[arg(long, default_value_t = adhesion::creep::defaults::RAIL_PROFILE_RADIUS_M, value_parser = float_above(0.0, 100.0, "m"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::rail_profile_radius_m(), value_parser = float_above(0.0, 100.0, "m"))]
     pub rail_profile_radius: f64,
 
     /// Hertz: Young's modulus E [Pa], (0, 1e12].
-    #[arg(long, default_value_t = adhesion::creep::defaults::YOUNGS_MODULUS_PA, value_parser = float_above(0.0, 1e12, "Pa"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::youngs_modulus_pa(), value_parser = float_above(0.0, 1e12, "Pa"))]
     pub youngs_modulus: f64,
 
     /// Shear modulus G [Pa], (0, 1e12].
-    #[arg(long, default_value_t = adhesion::creep::defaults::SHEAR_MODULUS_PA, value_parser = float_above(0.0, 1e12, "Pa"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::shear_modulus_pa(), value_parser = float_above(0.0, 1e12, "Pa"))]
     pub shear_modulus: f64,
 
     /// Poisson's ratio ν [-], (0, 0.5).
-    #[arg(long, default_value_t = adhesion::creep::defaults::POISSON, value_parser = float_above(0.0, 0.4999, "-"))]
+    #[arg(long, default_value_t = adhesion::creep::defaults::poisson(), value_parser = float_above(0.0, 0.4999, "-"))]
     pub poisson: f64,
 
     /// Largest creepage magnitude [-], (0, 1].

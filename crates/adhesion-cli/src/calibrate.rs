@@ -7,11 +7,13 @@
 //! calibration uses seeds 101–102; the evaluation in docs/classify.md uses 1–…).
 
 use crate::args::SeedList;
+use adhesion::design::EstimatorOptions;
 use adhesion::io::OutputTarget;
 use adhesion::train::CalibrationPlan;
 use anyhow::{Context, Result};
 use clap::Args;
 use fusion::indicators::IndicatorParams;
+use std::path::PathBuf;
 
 /// Arguments of `calibrate`.
 #[derive(Debug, Args)]
@@ -73,10 +75,25 @@ pub struct CalibrateArgs {
     /// Calibrate without the multiple-model tracker (IMM and bank).
     #[arg(long)]
     pub no_imm: bool,
-    /// Estimate with the one force prior of the bundled tuning instead of the bundled
-    /// speed schedule (then classify with `--fixed-prior` too).
+    /// Vehicle TOML to train on (every training run is simulated, estimated and modelled
+    /// on it, and the calibration records it); default the bundled Mk3. The speed
+    /// schedule (or tuning) must have been made for it: `fit-prior --vehicle FILE`.
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Estimator tuning TOML; default fixtures/estimator/default.toml.
+    #[arg(long)]
+    pub tuning: Option<PathBuf>,
+    /// Force prior scheduled by speed from this TOML (default: the bundled schedule,
+    /// unless --tuning or --fixed-prior; see `estimate`).
+    #[arg(long, num_args = 0..=1, conflicts_with = "fixed_prior")]
+    pub schedule: Option<Option<PathBuf>>,
+    /// Estimate with the one force prior of the tuning instead of the speed schedule
+    /// (then classify with `--fixed-prior` too).
     #[arg(long)]
     pub fixed_prior: bool,
+    /// Artefacts made for another vehicle.
+    #[command(flatten)]
+    pub vehicle_check: crate::args::VehicleCheckArgs,
     /// Do not print the per-method training accuracies.
     #[arg(long, short)]
     pub quiet: bool,
@@ -103,15 +120,22 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         min_accuracy: a.min_accuracy,
         select_rules: !a.all_methods,
         imm: !a.no_imm,
-        fixed_prior: a.fixed_prior,
+        estimator: EstimatorOptions {
+            vehicle: a.vehicle.clone(),
+            tuning: a.tuning.clone(),
+            schedule: a.schedule.clone(),
+            fixed_prior: a.fixed_prior,
+            mismatch: a.vehicle_check.policy(),
+        },
     };
-    plan.check()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.map_or(0, usize::from))
         .build()
         .context("thread pool")?;
     let started = std::time::Instant::now();
-    let fit = pool.install(|| plan.fit())?;
+    let setup = pool.install(|| plan.prepare())?;
+    crate::config::warn_mismatch(setup.mismatch());
+    let fit = pool.install(|| setup.fit())?;
     let cal = &fit.calibration;
     let text = format!(
         "# Adhesion classifier calibration (see docs/classify.md for every field).\n# Written by `adhesion-cli calibrate`; regenerate rather than edit by hand.\n{}",

@@ -11,10 +11,12 @@
 //! crisp_class, <indicators>, <method>_coord …` — see docs/classify.md.
 
 use crate::args::float_in;
+use adhesion::design::EstimatorOptions;
 use adhesion::io::{ColumnReader, OutputTarget, TableOutput};
 use adhesion::stream::{ClassifyOptions, classify_csv};
 use anyhow::Result;
 use clap::Args;
+use estimator::EstimatorTuning;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -32,7 +34,10 @@ pub struct ClassifyArgs {
     /// Classification options.
     #[command(flatten)]
     pub classify: crate::args::ClassifyOptions,
-    /// Vehicle TOML for the estimator and the wheelset offsets; default the bundled Mk3.
+    /// Vehicle TOML for the estimator, the mode models and the wheelset offsets; default
+    /// the bundled Mk3. The calibration, and the speed schedule or tuning whose prior is
+    /// used, must have been made for it (`calibrate --vehicle FILE`, `fit-prior --vehicle
+    /// FILE`).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Estimator tuning TOML (sensor input only).
@@ -68,15 +73,21 @@ pub struct ClassifyArgs {
     /// How the input is read: sensor map, timing, resampling, dead sensors.
     #[command(flatten)]
     pub measured: crate::args::MeasuredArgs,
+    /// Artefacts made for another vehicle.
+    #[command(flatten)]
+    pub vehicle_check: crate::args::VehicleCheckArgs,
 }
 
 /// Runs the command.
 pub fn run(args: &ClassifyArgs) -> Result<()> {
-    let cal = Arc::new(adhesion::io::load_calibration(
-        args.classify.calibration.as_deref(),
-    )?);
+    let policy = args.vehicle_check.policy();
+    let vehicle = adhesion::io::load_vehicle_in_use(args.vehicle.as_deref())?;
+    let (cal, mismatch) =
+        adhesion::io::load_calibration_for(args.classify.calibration.as_deref(), &vehicle, policy)?
+            .into_parts();
+    crate::config::warn_mismatch(mismatch.as_ref());
+    let cal = Arc::new(cal);
     let reader = ColumnReader::open(&args.input, &[])?;
-    let vehicle = adhesion::io::load_vehicle(args.vehicle.as_deref())?;
     let track = match &args.track {
         Some(p) => Some(adhesion::io::read_track_profile(
             &p.display().to_string(),
@@ -90,7 +101,7 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
     };
     let opts = ClassifyOptions {
         calibration: cal.clone(),
-        vehicle,
+        vehicle: vehicle.vehicle().clone(),
         imm: !args.classify.no_imm,
         track,
         track_from_input: args.track_from_input,
@@ -101,28 +112,27 @@ pub fn run(args: &ClassifyArgs) -> Result<()> {
         summary_settle_s: args.summary_settle,
         input: args.measured.options()?,
     };
+    let estimator = EstimatorOptions {
+        vehicle: args.vehicle.clone(),
+        tuning: args.tuning.clone(),
+        schedule: args.schedule.clone(),
+        fixed_prior: args.fixed_prior,
+        mismatch: policy,
+    };
+    let warned = std::cell::Cell::new(false);
     let mut out = TableOutput::open(&OutputTarget::parse(&args.output))?;
     let summary = classify_csv(reader, &mut out, &opts, &|dt, sensor_mode, sensors| {
         if sensor_mode {
-            crate::config::estimator_design(
-                args.vehicle.as_deref(),
-                args.tuning.as_deref(),
-                args.schedule.as_ref(),
-                args.fixed_prior,
-                true,
-                dt,
-                sensors,
-            )
+            crate::config::estimator_design(&estimator, true, dt, sensors, &warned)
         } else {
-            // Not used in estimates mode; a plain filter keeps the chain type simple.
-            crate::config::estimator_design(
-                args.vehicle.as_deref(),
-                None,
-                None,
-                true,
-                false,
-                dt,
-                sensors,
+            // Not used in estimates mode; a plain filter keeps the chain type simple (the
+            // per-channel default prior, which belongs to no vehicle).
+            let tuning = adhesion::design::with_sample_interval(EstimatorTuning::default(), dt)?;
+            adhesion::design::design_for(
+                vehicle.vehicle(),
+                &tuning,
+                adhesion::design::PriorChoice::Fixed,
+                &sensors.layout(),
             )
         }
     })?;

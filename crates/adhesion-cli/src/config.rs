@@ -1,53 +1,71 @@
 //! Arguments → library configuration, shared by the commands (ripgrep's low-args →
 //! high-args step): the files the flags name are loaded here, through `adhesion::io`, so
-//! that every command reads them with the same errors. No command module imports
-//! another; what two commands share lives here or in the library.
+//! that every command reads them with the same errors, and the vehicle mismatches a
+//! command was told to allow (`--allow-vehicle-mismatch`) are warned about here. No
+//! command module imports another; what two commands share lives here or in the library.
 
 use crate::args::ClassifyOptions;
 use adhesion::design::{EstimatorDesign, EstimatorOptions};
+use adhesion::vehicle::{MismatchPolicy, VehicleInUse, VehicleMismatch};
 use adhesion::{Result, io};
 use fusion::{Calibration, ModeModels};
-use std::path::{Path, PathBuf};
+use std::cell::Cell;
 use std::sync::Arc;
 
-/// The estimator design the flags choose (`adhesion::design::EstimatorOptions::design`):
-/// the vehicle (`--vehicle`), the tuning (`--tuning`; sample rate `1 / dt_s`) and the
-/// force prior (`--fixed-prior`, `--schedule [FILE]`, else [`PriorChoice::resolve`]);
-/// `have_speed` says whether the data carry a speed signal.
-///
-/// [`PriorChoice::resolve`]: adhesion::design::PriorChoice::resolve
+/// Prints the warning for a vehicle mismatch that `--allow-vehicle-mismatch` let
+/// through (standard error; the library never prints).
+pub fn warn_mismatch(mismatch: Option<&VehicleMismatch>) {
+    if let Some(m) = mismatch {
+        let made_for = m
+            .made_for()
+            .map_or_else(|| "no recorded vehicle".to_string(), ToString::to_string);
+        eprintln!(
+            "warning: --allow-vehicle-mismatch: using {} (made for {made_for}) with the vehicle {}",
+            m.origin(),
+            m.used()
+        );
+    }
+}
+
+/// The estimator design `options` choose (`adhesion::design::EstimatorOptions::design_for`:
+/// the vehicle, the tuning with sample rate `1 / dt_s`, the force prior, checked against
+/// the vehicle); `have_speed` says whether the data carry a speed signal. A mismatch the
+/// options allow is warned about once (`warned`: the design is built again after a
+/// restart or a dead sensor).
 pub fn estimator_design(
-    vehicle: Option<&Path>,
-    tuning: Option<&Path>,
-    schedule: Option<&Option<PathBuf>>,
-    fixed_prior: bool,
+    options: &EstimatorOptions,
     have_speed: bool,
     dt_s: f64,
     sensors: &adhesion::sensor_map::SensorSet,
+    warned: &Cell<bool>,
 ) -> Result<EstimatorDesign> {
-    EstimatorOptions {
-        vehicle: vehicle.map(Path::to_path_buf),
-        tuning: tuning.map(Path::to_path_buf),
-        schedule: schedule.cloned(),
-        fixed_prior,
+    let (design, mismatch) = options.design_for(have_speed, dt_s, sensors)?.into_parts();
+    if !warned.get() && mismatch.is_some() {
+        warn_mismatch(mismatch.as_ref());
+        warned.set(true);
     }
-    .design_for(have_speed, dt_s, sensors)
+    Ok(design)
 }
 
-/// The calibration (`--calibration`, default the bundled one) and, unless `--no-imm`, the
-/// mode tracker's models for its classes on `vehicle` at sample interval `dt_s`.
+/// The calibration (`--calibration`, default the bundled one) checked against `vehicle`
+/// (a mismatch `policy` allows is warned about) and, unless `--no-imm`, the mode
+/// tracker's models for its classes on `vehicle` at sample interval `dt_s`.
 pub fn calibration_and_modes(
     opts: &ClassifyOptions,
-    vehicle: &vehicle_dynamics::Vehicle,
+    vehicle: &VehicleInUse,
+    policy: MismatchPolicy,
     dt_s: f64,
 ) -> Result<(Arc<Calibration>, Option<Arc<ModeModels>>)> {
-    let calibration = Arc::new(io::load_calibration(opts.calibration.as_deref())?);
+    let (calibration, mismatch) =
+        io::load_calibration_for(opts.calibration.as_deref(), vehicle, policy)?.into_parts();
+    warn_mismatch(mismatch.as_ref());
+    let calibration = Arc::new(calibration);
     let modes = if opts.no_imm {
         None
     } else {
         Some(adhesion::chain::mode_models(
             &calibration.classes,
-            vehicle,
+            vehicle.vehicle(),
             dt_s,
         )?)
     };

@@ -20,7 +20,9 @@ pub fn run(args: &CreepCurveArgs) -> Result<()> {
             None => EllipseSpec::Hertz(HertzInputs {
                 normal_load_n: args.normal_load,
                 wheel_rolling_radius_m: args.wheel_radius,
-                wheel_transverse_radius_m: args.wheel_profile_radius,
+                wheel_transverse_radius_m: args
+                    .wheel_profile_radius
+                    .or_else(adhesion::creep::defaults::wheel_profile_radius_m),
                 rail_transverse_radius_m: args.rail_profile_radius,
                 youngs_modulus_pa: args.youngs_modulus,
                 poisson_ratio: args.poisson,

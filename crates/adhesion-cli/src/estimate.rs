@@ -6,6 +6,7 @@
 //! computed after a settling time and printed (and written with `--r2-output`).
 
 use crate::args::float_in;
+use adhesion::design::EstimatorOptions;
 use adhesion::io::{ColumnReader, OutputTarget, TableOutput};
 use adhesion::stream::{EstimateOptions, estimate_csv};
 use anyhow::Result;
@@ -23,7 +24,9 @@ pub struct EstimateArgs {
     /// when FILE ends in .parquet.
     #[arg(long, short, default_value = "-")]
     pub output: String,
-    /// Vehicle TOML used to build the filter's design model; default the bundled Mk3.
+    /// Vehicle TOML used to build the filter's design model; default the bundled Mk3. The
+    /// speed schedule or tuning whose prior is used must have been made for it
+    /// (`fit-prior --vehicle FILE`).
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
     /// Estimator tuning TOML (see fixtures/estimator/default.toml); its sample rate is
@@ -63,6 +66,9 @@ pub struct EstimateArgs {
     /// How the input is read: sensor map, timing, resampling, dead sensors.
     #[command(flatten)]
     pub measured: crate::args::MeasuredArgs,
+    /// Artefacts made for another vehicle.
+    #[command(flatten)]
+    pub vehicle_check: crate::args::VehicleCheckArgs,
 }
 
 /// Runs the command.
@@ -76,17 +82,17 @@ pub fn run(args: &EstimateArgs) -> Result<()> {
         schedule_requested: args.schedule.is_some(),
         input: args.measured.options()?,
     };
+    let estimator = EstimatorOptions {
+        vehicle: args.vehicle.clone(),
+        tuning: args.tuning.clone(),
+        schedule: args.schedule.clone(),
+        fixed_prior: args.fixed_prior,
+        mismatch: args.vehicle_check.policy(),
+    };
+    let warned = std::cell::Cell::new(false);
     let mut out = TableOutput::open(&OutputTarget::parse(&args.output))?;
     let summary = estimate_csv(reader, &mut out, &opts, &|dt, have_speed, sensors| {
-        crate::config::estimator_design(
-            args.vehicle.as_deref(),
-            args.tuning.as_deref(),
-            args.schedule.as_ref(),
-            args.fixed_prior,
-            have_speed,
-            dt,
-            sensors,
-        )
+        crate::config::estimator_design(&estimator, have_speed, dt, sensors, &warned)
     })?;
     out.commit()?;
 

@@ -18,6 +18,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use estimator::RunWeighting;
 use std::io::Write as _;
+use std::path::PathBuf;
 
 /// Run weighting of the fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -51,9 +52,11 @@ pub struct FitPriorArgs {
     /// Built-in set: irregularity scale (1 = the ERRI spectrum of the bundled track).
     #[arg(long, default_value = "1", value_parser = crate::args::float_above(0.0, 5.0, "-"))]
     pub irregularity_scale: f64,
-    /// Built-in set: vehicle TOML (default the bundled Mk3).
+    /// Vehicle TOML the prior is for (default the bundled Mk3): the vehicle simulated for
+    /// the built-in set, or the one the --input runs are of. The schedule and tuning
+    /// written record it, and are refused for any other vehicle.
     #[arg(long)]
-    pub vehicle: Option<String>,
+    pub vehicle: Option<PathBuf>,
     /// Start of each run left out (initial transient) [s].
     #[arg(long, default_value = "2", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub settle: f64,
@@ -91,7 +94,6 @@ pub fn run(a: &FitPriorArgs) -> Result<()> {
             seeds: a.seeds.0.clone(),
             duration_s: a.duration,
             irregularity_scale: a.irregularity_scale,
-            vehicle_file: a.vehicle.clone(),
         })
     } else {
         let runs = a.inputs.iter().map(|p| {
@@ -100,6 +102,7 @@ pub fn run(a: &FitPriorArgs) -> Result<()> {
         TrainingSet::Recorded(runs.collect::<adhesion::Result<_>>()?)
     };
     let plan = PriorPlan {
+        vehicle: adhesion::io::load_vehicle_in_use(a.vehicle.as_deref())?,
         training,
         settle_s: a.settle,
         lag_distance_m: a.lag_distance,

@@ -15,12 +15,15 @@
 use crate::args::ClassifyOptions;
 use crate::scenario_args::SimulateArgs;
 use adhesion::Feed;
+use adhesion::design::EstimatorOptions;
 use adhesion::io::{Output, OutputTarget, write_all};
 use adhesion::sweep::ChainSetup;
+use adhesion::vehicle::VehicleInUse;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use fusion::EvaluateParams;
 use std::io::Write as _;
+use std::path::PathBuf;
 use vehicle_dynamics::Simulation;
 
 /// Arguments of `run`: every `simulate` option, plus estimation, classification and
@@ -62,6 +65,9 @@ pub struct RunArgs {
     /// Write the classification summary (metric,value) to this CSV.
     #[arg(long)]
     pub classification_scores: Option<std::path::PathBuf>,
+    /// Artefacts made for another vehicle.
+    #[command(flatten)]
+    pub vehicle_check: crate::args::VehicleCheckArgs,
 }
 
 /// Runs the command.
@@ -88,18 +94,31 @@ pub fn run(args: &RunArgs) -> Result<()> {
     let sc = &resolved.scenario;
     let sim = Simulation::new(sc).context("simulation")?;
     let dt = 1.0 / sc.sample_rate_hz;
+    // The scenario's vehicle (--vehicle, or the one a --scenario file names) is the one
+    // the estimator, the calibration and the mode models are for.
+    let vehicle_file = resolved.file.vehicle_file.as_ref().map(PathBuf::from);
+    let policy = args.vehicle_check.policy();
+    let estimator = EstimatorOptions {
+        vehicle: vehicle_file.clone(),
+        tuning: args.tuning.clone(),
+        schedule: args.schedule.clone(),
+        fixed_prior: args.fixed_prior,
+        mismatch: policy,
+    };
     let gains = crate::config::estimator_design(
-        args.scenario.vehicle.as_deref(),
-        args.tuning.as_deref(),
-        args.schedule.as_ref(),
-        args.fixed_prior,
+        &estimator,
         true,
         dt,
         &adhesion::sensor_map::SensorSet::all(),
+        &std::cell::Cell::new(false),
     )?;
-    let vehicle = vehicle_dynamics::Vehicle::new(sc.vehicle.clone()).context("vehicle")?;
+    let vehicle = VehicleInUse::new(
+        vehicle_dynamics::Vehicle::new(sc.vehicle.clone()).context("vehicle")?,
+        vehicle_file,
+    );
     let started = std::time::Instant::now();
-    let (calibration, modes) = crate::config::calibration_and_modes(&args.classify, &vehicle, dt)?;
+    let (calibration, modes) =
+        crate::config::calibration_and_modes(&args.classify, &vehicle, policy, dt)?;
     let setup = ChainSetup {
         gains,
         calibration,

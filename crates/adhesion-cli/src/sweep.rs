@@ -7,6 +7,7 @@
 
 use crate::args::{ClassifyOptions, SeedList};
 use adhesion::Feed;
+use adhesion::design::EstimatorOptions;
 use adhesion::io::OutputTarget;
 use adhesion::scenarios::Route;
 use adhesion::sweep::{Case, ChainSetup, SummaryLayout, SweepPlan};
@@ -68,10 +69,25 @@ pub struct SweepArgs {
     /// terms are removed from the sensors before the chain.
     #[arg(long)]
     pub route_geometry: bool,
-    /// Estimate with the one force prior of the bundled tuning instead of the bundled
-    /// speed schedule (the calibration should then be made with it too).
+    /// Vehicle TOML of every case (simulated, estimated and classified on it); default
+    /// the bundled Mk3. The calibration and the speed schedule (or tuning) must have been
+    /// made for it (`calibrate --vehicle FILE`, `fit-prior --vehicle FILE`).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Estimator tuning TOML; default fixtures/estimator/default.toml.
+    #[arg(long)]
+    pub tuning: Option<PathBuf>,
+    /// Force prior scheduled by speed from this TOML (default: the bundled schedule,
+    /// unless --tuning or --fixed-prior; see `estimate`).
+    #[arg(long, num_args = 0..=1, conflicts_with = "fixed_prior")]
+    pub schedule: Option<Option<PathBuf>>,
+    /// Estimate with the one force prior of the tuning instead of the speed schedule (the
+    /// calibration should then be made with it too).
     #[arg(long)]
     pub fixed_prior: bool,
+    /// Artefacts made for another vehicle.
+    #[command(flatten)]
+    pub vehicle_check: crate::args::VehicleCheckArgs,
     /// Settling time excluded from the classification scores [s].
     #[arg(long, default_value = "10", value_parser = crate::args::float_in(0.0, 600.0, "s"))]
     pub evaluate_settle: f64,
@@ -140,15 +156,31 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         Some((k, n)) => all.into_iter().filter(|c| c.index % n == k - 1).collect(),
         None => all,
     };
-    let vehicle = vehicle_dynamics::Vehicle::mk3();
-    let (calibration, modes) = crate::config::calibration_and_modes(&a.classify, &vehicle, DT_S)?;
+    let policy = a.vehicle_check.policy();
+    let vehicle = adhesion::io::load_vehicle_in_use(a.vehicle.as_deref())?;
+    let estimator = EstimatorOptions {
+        vehicle: a.vehicle.clone(),
+        tuning: a.tuning.clone(),
+        schedule: a.schedule.clone(),
+        fixed_prior: a.fixed_prior,
+        mismatch: policy,
+    };
+    let gains = crate::config::estimator_design(
+        &estimator,
+        true,
+        DT_S,
+        &adhesion::sensor_map::SensorSet::all(),
+        &std::cell::Cell::new(false),
+    )?;
+    let (calibration, modes) =
+        crate::config::calibration_and_modes(&a.classify, &vehicle, policy, DT_S)?;
     let layout = SummaryLayout::new(&calibration.classes);
     let header = layout.header();
     let (file, done) = adhesion::io::open_summary(&a.output, a.resume, &header, &mine)?;
     let todo = &mine[done..];
     let calibration_classes = calibration.classes.clone();
     let setup = ChainSetup {
-        gains: adhesion::design::bundled_design(a.fixed_prior, DT_S)?,
+        gains,
         calibration,
         modes,
         track: a.track,
@@ -163,10 +195,11 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         sensor_layout: estimator::SensorLayout::all(),
         layouts: adhesion::sweep::layout_setups(
             &a.sensor_layouts,
-            a.fixed_prior,
+            &estimator,
             DT_S,
             &calibration_classes,
             !a.classify.no_imm,
+            vehicle.vehicle(),
         )?,
     };
     let mut w = std::io::BufWriter::new(file);
@@ -188,9 +221,14 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
         .context("thread pool")?;
     let failed = pool
         .install(|| {
-            adhesion::sweep::run_cases(todo, &setup, a.case_outputs.as_deref(), &mut w, &|| {
-                bar.inc(1)
-            })
+            adhesion::sweep::run_cases(
+                todo,
+                &setup,
+                vehicle.params(),
+                a.case_outputs.as_deref(),
+                &mut w,
+                &|| bar.inc(1),
+            )
         })
         .with_context(|| format!("cannot write {}", a.output.display()))?;
     bar.finish_and_clear();

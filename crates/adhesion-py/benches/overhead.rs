@@ -52,7 +52,7 @@ fn run_chain() -> adhesion::Result<usize> {
     let sc = &resolved.scenario;
     let sim = Simulation::new(sc)?;
     let dt = 1.0 / sc.sample_rate_hz;
-    let gains = EstimatorOptions::default().design(true, dt)?;
+    let gains = EstimatorOptions::default().design(true, dt)?.into_value();
     let vehicle = vehicle_dynamics::Vehicle::new(sc.vehicle.clone())?;
     let cal = Arc::new(io::load_calibration(None)?);
     let modes = Some(adhesion::chain::mode_models(&cal.classes, &vehicle, dt)?);

@@ -441,6 +441,8 @@ fn estimator_options(
         tuning,
         schedule,
         fixed_prior,
+        // Refused: the Python package has no way to allow a vehicle mismatch yet.
+        mismatch: adhesion::vehicle::MismatchPolicy::Refuse,
     })
 }
 
@@ -530,7 +532,7 @@ impl Estimator {
             if opts.schedule.is_some() && cols.speed_mps.is_none() {
                 adhesion::bail!("schedule needs a speed_mps column in the sensors");
             }
-            let design = opts.design(cols.speed_mps.is_some(), dt)?;
+            let design = opts.design(cols.speed_mps.is_some(), dt)?.into_value();
             let n = (lag_s / dt).round() as usize;
             batch::estimate(&design, &cols, n)
         });
@@ -557,7 +559,7 @@ impl Estimator {
         batch::check_sample(&self.check, self.steps, &row, speed_mps).py()?;
         if self.filter.is_none() {
             let dt = 1.0 / self.sample_rate_hz;
-            let design: EstimatorDesign = self.options.design(true, dt).py()?;
+            let design: EstimatorDesign = self.options.design(true, dt).py()?.into_value();
             self.filter = Some(design.filter());
         }
         let f = self.filter.as_mut().ok_or_else(|| invalid("no filter"))?;
@@ -578,11 +580,22 @@ fn classifying_chain(
     imm: bool,
     dt: f64,
 ) -> adhesion::Result<Chain> {
-    let cal = Arc::new(io::load_calibration(calibration.map(PathBuf::as_path))?);
-    let vehicle = io::load_vehicle(options.vehicle.as_deref())?;
-    let design = options.design(true, dt)?;
+    let vehicle = io::load_vehicle_in_use(options.vehicle.as_deref())?;
+    let cal = Arc::new(
+        io::load_calibration_for(
+            calibration.map(PathBuf::as_path),
+            &vehicle,
+            options.mismatch,
+        )?
+        .into_value(),
+    );
+    let design = options.design(true, dt)?.into_value();
     let modes = if imm {
-        Some(adhesion::chain::mode_models(&cal.classes, &vehicle, dt)?)
+        Some(adhesion::chain::mode_models(
+            &cal.classes,
+            vehicle.vehicle(),
+            dt,
+        )?)
     } else {
         None
     };
@@ -787,11 +800,17 @@ fn run_chain<'py>(
                 let sim = Simulation::new(sc)
                     .map_err(|e| adhesion::Error::from(e).context("simulation"))?;
                 let dt = 1.0 / sc.sample_rate_hz;
-                let gains = est.design(true, dt)?;
-                let vehicle = vehicle_dynamics::Vehicle::new(sc.vehicle.clone())?;
-                let cal = Arc::new(io::load_calibration(calibration.as_deref())?);
+                let gains = est.design(true, dt)?.into_value();
+                let vehicle = adhesion::vehicle::VehicleInUse::new(
+                    vehicle_dynamics::Vehicle::new(sc.vehicle.clone())?,
+                    est.vehicle.clone(),
+                );
+                let cal = Arc::new(
+                    io::load_calibration_for(calibration.as_deref(), &vehicle, est.mismatch)?
+                        .into_value(),
+                );
                 let modes = if imm {
-                    Some(adhesion::chain::mode_models(&cal.classes, &vehicle, dt)?)
+                    Some(adhesion::chain::mode_models(&cal.classes, vehicle.vehicle(), dt)?)
                 } else {
                     None
                 };
@@ -851,8 +870,9 @@ fn run_chain<'py>(
 }
 
 /// Creep curves (`adhesion-cli creep-curve`): tangential force against creepage for
-/// adhesion conditions, on one contact (defaults: a Mk3 wheel on a 0.3 m rail crown under
-/// 44 kN, 0–2 % longitudinal creepage in 201 points at 30 m/s).
+/// adhesion conditions, on one contact (defaults: a wheel of the bundled Mk3 on its rail
+/// under its static wheel load, read from fixtures/vehicles/mk3.toml; 0–2 % longitudinal
+/// creepage in 201 points at 30 m/s).
 #[pyfunction]
 #[pyo3(signature = (conditions=None, *, speed_mps=None, normal_load_n=None,
     creepage_max=None, points=None, direction_deg=None, with_kalker=false, as_frame=false))]

@@ -438,7 +438,8 @@ mod tests {
         let dt = input.check().unwrap();
         let design = crate::design::EstimatorOptions::default()
             .design(true, dt)
-            .unwrap();
+            .unwrap()
+            .into_value();
         let vehicle = vehicle_dynamics::Vehicle::mk3();
         let modes = Some(crate::chain::mode_models(&cal.classes, &vehicle, dt).unwrap());
         let mut chain = Chain::classifying(design.filter(), cal.clone(), dt, false, modes).unwrap();
@@ -463,7 +464,9 @@ mod tests {
         };
         let mut out = Vec::new();
         crate::stream::classify_csv(reader, &mut out, &opts, &|dt, _, sensors| {
-            crate::design::EstimatorOptions::default().design_for(true, dt, sensors)
+            crate::design::EstimatorOptions::default()
+                .design_for(true, dt, sensors)
+                .map(crate::vehicle::Checked::into_value)
         })
         .unwrap();
         let (header, cols) = csv_columns(std::str::from_utf8(&out).unwrap());

@@ -48,29 +48,59 @@ pub struct CreepCurvePlan {
 }
 
 /// The defaults of a creep-curve plan (the `creep-curve` flags' and the Python
-/// `creep_curve`'s): a Mk3 wheel (0.457 m rolling radius, conical tread) on a 0.3 m rail
-/// crown under 44 kN, steel, 0–2 % longitudinal creepage in 201 points at 30 m/s.
+/// `creep_curve`'s): a wheel of the bundled Mk3 (`fixtures/vehicles/mk3.toml`: its
+/// rolling radius, tread, rail crown, steel and static wheel load, read from the vehicle
+/// file so that its values live in one place), 0–2 % longitudinal creepage in 201 points
+/// at 30 m/s.
 pub mod defaults {
+    use vehicle_dynamics::VehicleParams;
+
     /// Conditions drawn.
     pub const CONDITIONS: [&str; 4] = ["dry", "wet", "low", "very-low"];
     /// Vehicle speed \[m/s\].
     pub const SPEED_MPS: f64 = 30.0;
-    /// Normal load \[N\].
-    pub const NORMAL_LOAD_N: f64 = 44000.0;
-    /// Wheel rolling radius \[m\].
-    pub const WHEEL_RADIUS_M: f64 = 0.457;
-    /// Rail head crown radius \[m\].
-    pub const RAIL_PROFILE_RADIUS_M: f64 = 0.3;
-    /// Young's modulus \[Pa\].
-    pub const YOUNGS_MODULUS_PA: f64 = 2.1e11;
-    /// Shear modulus \[Pa\].
-    pub const SHEAR_MODULUS_PA: f64 = 8.2e10;
-    /// Poisson's ratio \[-\].
-    pub const POISSON: f64 = 0.28;
     /// Largest creepage \[-\].
     pub const CREEPAGE_MAX: f64 = 0.02;
     /// Points per curve.
     pub const POINTS: u32 = 201;
+
+    /// Normal load \[N\]: the bundled Mk3's static wheel load (its weight over eight
+    /// wheels, [`VehicleParams::wheel_load_n`]).
+    #[must_use]
+    pub fn normal_load_n() -> f64 {
+        VehicleParams::mk3().wheel_load_n()
+    }
+    /// Wheel rolling radius \[m\] (`geometry.rolling_radius_m`).
+    #[must_use]
+    pub fn wheel_radius_m() -> f64 {
+        VehicleParams::mk3().geometry.rolling_radius_m
+    }
+    /// Wheel tread transverse radius \[m\] (`contact.wheel_profile_radius_m`; `None`: a
+    /// conical tread).
+    #[must_use]
+    pub fn wheel_profile_radius_m() -> Option<f64> {
+        VehicleParams::mk3().contact.wheel_profile_radius_m
+    }
+    /// Rail head crown radius \[m\] (`contact.rail_profile_radius_m`).
+    #[must_use]
+    pub fn rail_profile_radius_m() -> f64 {
+        VehicleParams::mk3().contact.rail_profile_radius_m
+    }
+    /// Young's modulus \[Pa\] (`contact.youngs_modulus_pa`).
+    #[must_use]
+    pub fn youngs_modulus_pa() -> f64 {
+        VehicleParams::mk3().contact.youngs_modulus_pa
+    }
+    /// Shear modulus \[Pa\] (`contact.shear_modulus_pa`).
+    #[must_use]
+    pub fn shear_modulus_pa() -> f64 {
+        VehicleParams::mk3().contact.shear_modulus_pa
+    }
+    /// Poisson's ratio \[-\] (`contact.poisson_ratio`).
+    #[must_use]
+    pub fn poisson() -> f64 {
+        VehicleParams::mk3().contact.poisson_ratio
+    }
 }
 
 impl Default for CreepCurvePlan {
@@ -81,17 +111,17 @@ impl Default for CreepCurvePlan {
             conditions: d::CONDITIONS.iter().map(|c| c.to_string()).collect(),
             with_kalker: false,
             speed_mps: d::SPEED_MPS,
-            normal_load_n: d::NORMAL_LOAD_N,
+            normal_load_n: d::normal_load_n(),
             ellipse: EllipseSpec::Hertz(HertzInputs {
-                normal_load_n: d::NORMAL_LOAD_N,
-                wheel_rolling_radius_m: d::WHEEL_RADIUS_M,
-                wheel_transverse_radius_m: None,
-                rail_transverse_radius_m: d::RAIL_PROFILE_RADIUS_M,
-                youngs_modulus_pa: d::YOUNGS_MODULUS_PA,
-                poisson_ratio: d::POISSON,
+                normal_load_n: d::normal_load_n(),
+                wheel_rolling_radius_m: d::wheel_radius_m(),
+                wheel_transverse_radius_m: d::wheel_profile_radius_m(),
+                rail_transverse_radius_m: d::rail_profile_radius_m(),
+                youngs_modulus_pa: d::youngs_modulus_pa(),
+                poisson_ratio: d::poisson(),
             }),
-            shear_modulus_pa: d::SHEAR_MODULUS_PA,
-            poisson: d::POISSON,
+            shear_modulus_pa: d::shear_modulus_pa(),
+            poisson: d::poisson(),
             creepage_max: d::CREEPAGE_MAX,
             points: d::POINTS as usize,
             direction: (1.0, 0.0),

@@ -4,6 +4,7 @@
 //! the bundled designs the built-in scenarios use and the data's sample rate rule.
 
 use crate::error::{Result, ResultExt as _};
+use crate::vehicle::{Checked, MismatchPolicy};
 pub use estimator::{CreepForceFilter, CreepForceSmoother, EstimatorDesign, PriorChoice};
 use estimator::{EstimatorTuning, SensorLayout};
 use vehicle_dynamics::Vehicle;
@@ -105,7 +106,8 @@ pub fn with_sample_interval(mut tuning: EstimatorTuning, dt_s: f64) -> Result<Es
 }
 
 /// The estimator options every front end shares (`--vehicle`, `--tuning`, `--schedule
-/// [FILE]`, `--fixed-prior`; the Python `Estimator`'s keyword arguments).
+/// [FILE]`, `--fixed-prior`, `--allow-vehicle-mismatch`; the Python `Estimator`'s keyword
+/// arguments).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct EstimatorOptions {
     /// Vehicle TOML (default the bundled Mk3).
@@ -117,6 +119,9 @@ pub struct EstimatorOptions {
     pub schedule: Option<Option<std::path::PathBuf>>,
     /// The tuning's one force prior at every speed.
     pub fixed_prior: bool,
+    /// A schedule or tuning made for another vehicle: refused, or used
+    /// ([`crate::vehicle`]).
+    pub mismatch: MismatchPolicy,
 }
 
 impl EstimatorOptions {
@@ -125,12 +130,14 @@ impl EstimatorOptions {
     /// `1 / dt_s`) loaded through [`crate::io`], the force prior by
     /// [`PriorChoice::resolve`] (`fixed_prior` → the tuning's one prior, a schedule → that
     /// schedule, else the bundled schedule when the data have a speed and no tuning is
-    /// given).
+    /// given). The artefact that gives the prior — the schedule, or the tuning for a
+    /// fixed prior — is checked against the vehicle ([`crate::vehicle`]).
     ///
     /// # Errors
     /// A file that cannot be read or is invalid; a sample rate outside 10–2000 Hz; a
-    /// design the estimator refuses.
-    pub fn design(&self, have_speed: bool, dt_s: f64) -> Result<EstimatorDesign> {
+    /// design the estimator refuses; a prior made for another vehicle (unless
+    /// [`EstimatorOptions::mismatch`] allows it).
+    pub fn design(&self, have_speed: bool, dt_s: f64) -> Result<Checked<EstimatorDesign>> {
         self.design_for(have_speed, dt_s, &crate::sensor_map::SensorSet::all())
     }
 
@@ -144,8 +151,8 @@ impl EstimatorOptions {
         have_speed: bool,
         dt_s: f64,
         sensors: &crate::sensor_map::SensorSet,
-    ) -> Result<EstimatorDesign> {
-        let v = crate::io::load_vehicle(self.vehicle.as_deref())?;
+    ) -> Result<Checked<EstimatorDesign>> {
+        let v = crate::io::load_vehicle_in_use(self.vehicle.as_deref())?;
         let mut t = crate::io::load_tuning(self.tuning.as_deref(), dt_s)?;
         if let Some(p) =
             sensors.per_sensor_noise(t.sensors.accel_noise_mps2, t.sensors.gyro_noise_radps)
@@ -160,7 +167,48 @@ impl EstimatorOptions {
             (false, None) => None,
         };
         let prior = PriorChoice::resolve(requested, self.tuning.is_some(), have_speed);
-        design_for(&v, &t, prior, layout)
+        let mismatch = match &prior {
+            PriorChoice::Fixed => {
+                let origin = match &self.tuning {
+                    Some(p) => format!("tuning file {}", p.display()),
+                    None => "the bundled estimator tuning (fixtures/estimator/default.toml)".into(),
+                };
+                v.check_tuning(&t, &origin, self.mismatch)?
+            }
+            PriorChoice::Bundled => v.check_schedule(
+                &estimator::SpeedSchedule::bundled_default().context("bundled speed schedule")?,
+                "the bundled speed schedule (fixtures/estimator/speed_schedule.toml)",
+                self.mismatch,
+            )?,
+            PriorChoice::Schedule(s) => {
+                let origin = match &self.schedule {
+                    Some(Some(p)) => format!("schedule file {}", p.display()),
+                    _ => "the speed schedule".into(),
+                };
+                v.check_schedule(s, &origin, self.mismatch)?
+            }
+        };
+        Ok(Checked::new(
+            design_for(v.vehicle(), &t, prior, layout)?,
+            mismatch,
+        ))
+    }
+
+    /// The estimator these options choose, for a provenance line: `default estimator
+    /// tuning` with the bundled tuning and no schedule given, else the tuning and the
+    /// prior named.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        let tuning = match &self.tuning {
+            Some(p) => format!("estimator tuning {}", p.display()),
+            None => "default estimator tuning".into(),
+        };
+        match (&self.schedule, self.fixed_prior) {
+            (None, false) => tuning,
+            (_, true) => format!("{tuning}, its one prior"),
+            (Some(None), false) => format!("{tuning}, bundled speed schedule"),
+            (Some(Some(p)), false) => format!("{tuning}, speed schedule {}", p.display()),
+        }
     }
 }
 #[cfg(test)]
@@ -225,7 +273,8 @@ mod tests {
         let run = |s: &SensorSet| -> Vec<f64> {
             let d = EstimatorOptions::default()
                 .design_for(true, 0.005, s)
-                .unwrap();
+                .unwrap()
+                .into_value();
             let mut f = d.filter();
             let mut out = Vec::new();
             for k in 0..400 {

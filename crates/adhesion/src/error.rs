@@ -53,6 +53,10 @@ pub enum Error {
     /// Fusion (indicators, mode tracker, classifier, calibration, evaluation).
     #[error(transparent)]
     Fusion(#[from] fusion::FusionError),
+    /// An artefact made for another vehicle than the one in use
+    /// ([`crate::vehicle`]).
+    #[error(transparent)]
+    VehicleMismatch(#[from] crate::vehicle::VehicleMismatch),
 }
 
 /// The library's result.
@@ -102,6 +106,7 @@ impl Error {
                 Self::Estimator(e) => break e,
                 Self::Postproc(e) => break e,
                 Self::Fusion(e) => break e,
+                Self::VehicleMismatch(e) => break e,
             }
         };
         let mut next = Some(inner);

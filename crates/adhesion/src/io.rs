@@ -28,6 +28,7 @@ pub use reader::{
 };
 
 use crate::error::{Result, ResultExt as _};
+use crate::vehicle::{Checked, MismatchPolicy, VehicleInUse};
 use contact_model::AdhesionSet;
 use estimator::{EstimatorTuning, SpeedSchedule};
 use fusion::Calibration;
@@ -77,6 +78,18 @@ pub fn load_vehicle(path: Option<&Path>) -> Result<Vehicle> {
     Vehicle::new(load_vehicle_params(path)?).context("vehicle")
 }
 
+/// A vehicle TOML, or the bundled Mk3, as the vehicle in use (with its id and file, for
+/// the checks of [`crate::vehicle`]).
+///
+/// # Errors
+/// The file cannot be read or is not a valid vehicle.
+pub fn load_vehicle_in_use(path: Option<&Path>) -> Result<VehicleInUse> {
+    Ok(VehicleInUse::new(
+        load_vehicle(path)?,
+        path.map(Path::to_path_buf),
+    ))
+}
+
 /// A vehicle TOML's parameters, or the bundled Mk3's.
 ///
 /// # Errors
@@ -124,7 +137,31 @@ pub fn load_schedule(path: &Path) -> Result<SpeedSchedule> {
         .with_context(|| format!("in schedule file {}", path.display()))
 }
 
-/// A calibration TOML, or the bundled Mk3 calibration.
+/// Where a calibration comes from, in messages.
+fn calibration_origin(path: Option<&Path>) -> String {
+    match path {
+        Some(p) => format!("calibration file {}", p.display()),
+        None => "the bundled calibration (fixtures/calibration/mk3.toml)".to_string(),
+    }
+}
+
+/// A calibration TOML, or the bundled Mk3 calibration, for `vehicle`: refused when it was
+/// made for another vehicle, unless `policy` allows it ([`crate::vehicle`]).
+///
+/// # Errors
+/// The file cannot be read or is invalid; a [`crate::vehicle::VehicleMismatch`].
+pub fn load_calibration_for(
+    path: Option<&Path>,
+    vehicle: &VehicleInUse,
+    policy: MismatchPolicy,
+) -> Result<Checked<Calibration>> {
+    let cal = load_calibration(path)?;
+    let mismatch = vehicle.check_calibration(&cal, &calibration_origin(path), policy)?;
+    Ok(Checked::new(cal, mismatch))
+}
+
+/// A calibration TOML, or the bundled Mk3 calibration, not checked against a vehicle
+/// (its classes, or use with the vehicle it records; [`load_calibration_for`] checks).
 ///
 /// # Errors
 /// The file cannot be read or is invalid.
@@ -189,6 +226,31 @@ pub fn resolve_scenario(file: ScenarioFile) -> Result<ResolvedScenario> {
             file.vehicle_file.as_deref().unwrap_or("(bundled mk3.toml)")
         )
     })?;
+    resolve_with_vehicle(file, vehicle, vehicle_toml)
+}
+
+/// As [`resolve_scenario`] on `vehicle` (parsed once by the caller: the runs of a sweep,
+/// a training set) instead of the file's `vehicle_file`, which must be unset.
+///
+/// # Errors
+/// As [`resolve_scenario`]; a scenario naming a vehicle file of its own.
+pub fn resolve_scenario_on(
+    file: ScenarioFile,
+    vehicle: &VehicleParams,
+) -> Result<ResolvedScenario> {
+    if let Some(p) = &file.vehicle_file {
+        crate::bail!(
+            "the scenario names the vehicle file {p}, but runs on a vehicle given (a bug)"
+        );
+    }
+    resolve_with_vehicle(file, vehicle.clone(), vehicle.to_toml_string())
+}
+
+fn resolve_with_vehicle(
+    file: ScenarioFile,
+    vehicle: VehicleParams,
+    vehicle_toml: String,
+) -> Result<ResolvedScenario> {
     let mut conditions = AdhesionSet::presets();
     let conditions_toml = match &file.adhesion.conditions_file {
         Some(p) => {

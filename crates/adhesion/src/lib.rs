@@ -29,6 +29,7 @@
 //! | [`schema`] | every CSV layout |
 //! | [`sensor_map`] | the user's columns, units and signs for the sensors the toolkit knows; absent sensors |
 //! | [`input`] | plausibility and uniform-time checks shared by every reader |
+//! | [`vehicle`] | the vehicle in use and the check that every vehicle-specific artefact (calibration, speed schedule, learned tuning) was made for it |
 //! | [`io`] | the CSV reader, atomic output, TOML loaders (the only module touching files) |
 //! | [`error`] | the one error type |
 //!
@@ -65,6 +66,7 @@ pub mod summary;
 pub mod sweep;
 pub mod timing;
 pub mod train;
+pub mod vehicle;
 
 pub use chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
 pub use design::{CreepForceFilter, CreepForceSmoother, EstimatorDesign, PriorChoice};

@@ -2,10 +2,12 @@
 //! histories, one design point per speed, and writing it as a speed schedule TOML (and a
 //! complete tuning TOML).
 //!
-//! Training runs are either simulated — the bundled (or a given) vehicle over adhesion
-//! conditions × seeds at each design speed ([`SimulatedSet`], through
-//! [`crate::io::resolve_scenario`]) — or recorded: CSVs with truth columns
-//! ([`CSV_COLUMNS`], [`TrainingRun::from_columns`]), one constant-speed run per file.
+//! Training runs are either simulated — the plan's vehicle over adhesion conditions ×
+//! seeds at each design speed ([`SimulatedSet`], through
+//! [`crate::io::resolve_scenario_on`]) — or recorded: CSVs with truth columns
+//! ([`CSV_COLUMNS`], [`TrainingRun::from_columns`]), one constant-speed run per file, of
+//! the plan's vehicle. The schedule and the tuning written record that vehicle
+//! (`vehicle_name`, `vehicle_fingerprint`; [`crate::vehicle`]).
 //! Runs are grouped by speed (to 0.5 m/s); each group gives one design point, fitted at a
 //! lag of a given distance of track. The truth is only used here, offline: the estimator
 //! that reads the prior never sees truth, labels or the creep law.
@@ -17,13 +19,14 @@
 use crate::bail;
 use crate::error::{Result, ResultExt as _};
 use crate::io::Columns;
+use crate::vehicle::VehicleInUse;
 use estimator::{
     CoupledPrior, CoupledPriorFit, EstimatorTuning, PriorFitOptions, RunWeighting, SpeedSchedule,
     fit_coupled_prior,
 };
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use vehicle_dynamics::{ScenarioFile, Simulation};
+use vehicle_dynamics::{ScenarioFile, Simulation, VehicleId, VehicleParams};
 
 /// The columns a training CSV needs: time, speed and the 8 truth channels in channel
 /// order (F1..F4, M1..M4).
@@ -112,8 +115,8 @@ impl TrainingRun {
     }
 }
 
-/// The built-in training set: constant-speed runs of a vehicle on the bundled track,
-/// speeds × conditions × seeds.
+/// The built-in training set: constant-speed runs of the plan's vehicle on the bundled
+/// track, speeds × conditions × seeds.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulatedSet {
     /// Design speeds \[m/s\], each 5–60.
@@ -126,8 +129,6 @@ pub struct SimulatedSet {
     pub duration_s: f64,
     /// Irregularity scale (1 = the ERRI spectrum of the bundled track).
     pub irregularity_scale: f64,
-    /// Vehicle TOML (`None`: the bundled Mk3).
-    pub vehicle_file: Option<String>,
 }
 
 impl SimulatedSet {
@@ -144,13 +145,13 @@ impl SimulatedSet {
         Ok(())
     }
 
-    /// Simulates the runs (speed, then condition, then seed) on the current rayon pool
-    /// (install a pool to choose the thread count), each for `settle_s` more than
-    /// [`Self::duration_s`], the first `settle_s` left out.
+    /// Simulates the runs of `vehicle` (speed, then condition, then seed) on the current
+    /// rayon pool (install a pool to choose the thread count), each for `settle_s` more
+    /// than [`Self::duration_s`], the first `settle_s` left out.
     ///
     /// # Errors
     /// An invalid set; a run that fails (named).
-    pub fn simulate(&self, settle_s: f64) -> Result<Vec<TrainingRun>> {
+    pub fn simulate(&self, vehicle: &VehicleParams, settle_s: f64) -> Result<Vec<TrainingRun>> {
         self.check()?;
         let mut cases = Vec::new();
         for &v in &self.speeds_mps {
@@ -163,23 +164,29 @@ impl SimulatedSet {
         cases
             .par_iter()
             .map(|&(c, v, s)| {
-                self.run(c, v, s, settle_s)
+                self.run(vehicle, c, v, s, settle_s)
                     .with_context(|| format!("training run {c} at {v} m/s, seed {s}"))
             })
             .collect()
     }
 
-    fn run(&self, cond: &str, speed: f64, seed: u64, settle_s: f64) -> Result<TrainingRun> {
+    fn run(
+        &self,
+        vehicle: &VehicleParams,
+        cond: &str,
+        speed: f64,
+        seed: u64,
+        settle_s: f64,
+    ) -> Result<TrainingRun> {
         let mut f = ScenarioFile {
             duration_s: self.duration_s + settle_s,
             seed,
-            vehicle_file: self.vehicle_file.clone(),
             ..ScenarioFile::default()
         };
         f.speed.constant_mps = Some(speed);
         f.adhesion.default = cond.to_string();
         f.irregularity.scale = self.irregularity_scale;
-        let resolved = crate::io::resolve_scenario(f)?;
+        let resolved = crate::io::resolve_scenario_on(f, vehicle)?;
         let sc = &resolved.scenario;
         let dt = 1.0 / sc.sample_rate_hz;
         let skip = (settle_s / dt).round() as usize;
@@ -214,8 +221,11 @@ pub enum TrainingSet {
 }
 
 /// What to fit the prior on and how (the options of `fit-prior`).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct PriorPlan {
+    /// The vehicle the prior is for: the one simulated, or the one the recorded runs are
+    /// of (recorded in the files written).
+    pub vehicle: VehicleInUse,
     /// The training runs.
     pub training: TrainingSet,
     /// Start of each run left out (initial transient) \[s\] (recorded runs are read
@@ -270,6 +280,8 @@ pub struct PriorFit {
     pub runs: usize,
     /// The comment line recording what the prior was fitted on.
     provenance: String,
+    /// The vehicle it was fitted for.
+    vehicle: VehicleId,
 }
 
 fn weighting_name(w: RunWeighting) -> String {
@@ -286,7 +298,7 @@ impl PriorPlan {
         let set = match &self.training {
             TrainingSet::Simulated(s) => format!(
                 "the built-in training set: {} vehicle, conditions {}, seeds {:?}, {} s runs after {} s settling, irregularity x{}",
-                s.vehicle_file.as_deref().unwrap_or("bundled Mk3"),
+                self.vehicle.label(),
                 s.conditions.join(", "),
                 s.seeds,
                 s.duration_s,
@@ -316,7 +328,7 @@ impl PriorPlan {
         let simulated;
         let runs: &[TrainingRun] = match &self.training {
             TrainingSet::Simulated(s) => {
-                simulated = s.simulate(self.settle_s)?;
+                simulated = s.simulate(self.vehicle.params(), self.settle_s)?;
                 &simulated
             }
             TrainingSet::Recorded(r) => r,
@@ -367,6 +379,7 @@ impl PriorPlan {
             points,
             runs: runs.len(),
             provenance: self.provenance(),
+            vehicle: self.vehicle.id().clone(),
         })
     }
 }
@@ -389,7 +402,27 @@ fn coupled_toml(table: &str, p: &CoupledPrior) -> String {
     )
 }
 
+/// The TOML lines recording the vehicle a prior was fitted for (top-level keys: before
+/// any table).
+fn vehicle_toml(v: &VehicleId) -> String {
+    format!(
+        "# The vehicle the prior was fitted for: the toolkit refuses it for another one\n# (docs/file-formats.md, \"Vehicle records\").\nvehicle_name = {}\nvehicle_fingerprint = \"{}\"\n",
+        toml_string(v.name()),
+        v.fingerprint()
+    )
+}
+
+/// `s` as a TOML string (escaped as TOML needs).
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
 impl PriorFit {
+    /// The vehicle the prior was fitted for.
+    pub fn vehicle(&self) -> &VehicleId {
+        &self.vehicle
+    }
+
     /// The speed schedule TOML (`estimator::SpeedSchedule`), one `[[point]]` per design
     /// point, checked by parsing it back.
     ///
@@ -400,6 +433,7 @@ impl PriorFit {
             "# Speed schedule of the creep-force estimator's force prior (crates/estimator,\n# `SpeedSchedule`, used by `ScheduledGains` / `ScheduledEstimator`, `estimate --schedule`).\n# One [[point]] per design speed, strictly increasing; the filter of the design point\n# nearest to the current speed runs (state kept across switches). Sample rate and sensor\n# noise come from the base tuning. Each point carries a coupled first-order Gauss-Markov\n# prior of the 8 force channels [F1..F4 (N), M1..M4 (N m)]: df/dt = A f + w, E[w w^T] =\n# Q delta: drift_1ps = A (row i, column j in unit_i / (unit_j s)), intensity = Q\n# (unit_i unit_j / s). See docs/estimator.md and crates/estimator/src/prior.rs.\n# Regenerate with `just fit-prior`; do not edit by hand.\n",
         );
         text.push_str(&self.provenance);
+        text.push_str(&vehicle_toml(&self.vehicle));
         for p in &self.points {
             let _ = write!(
                 text,
@@ -433,8 +467,9 @@ impl PriorFit {
         let d = EstimatorTuning::default();
         let fm = &d.force_model;
         let text = format!(
-            "# Default tuning of the Kalman-Bucy creep-force estimator (crates/estimator).\n# Every key is optional; unknown keys are rejected. Regenerate with `just fit-prior`.\n\n# Sample rate of the sensor stream [Hz], [10, 2000] (replaced by the input's rate).\nsample_rate_hz = {:?}\n\n[sensors]\n# White noise, rms per sample at sample_rate_hz (the sensor model of vehicle-dynamics:\n# modest-cost MEMS). Continuous intensity used by the CARE: sigma^2 / sample_rate_hz.\naccel_noise_mps2 = {:?}   # lateral accelerometers [m/s^2], (0, 10]\ngyro_noise_radps = {:?}  # yaw-rate gyros [rad/s], (0, 1]\n\n[force_model]\n# Per-channel first-order Gauss-Markov prior (df/dt = -f/tau + w, q = 2 rms^2 / tau),\n# used only without the coupled table below.\ncorrelation_time_s = {:?}                         # tau [s], [1e-3, 10]\nforce_rms_n = {:?}      # lateral force, wheelsets 1-4 [N], (0, 1e6]\ntorque_rms_nm = {:?}  # yaw torque, wheelsets 1-4 [N m], (0, 1e7]\n\n# Coupled prior of the 8 channels [F1..F4 (N), M1..M4 (N m)]: df/dt = A f + w,\n# E[w w^T] = Q delta; drift_1ps = A (unit_i / (unit_j s)), intensity = Q (unit_i unit_j / s).\n# It replaces the per-channel prior. crates/estimator/src/prior.rs, docs/estimator.md.\n{}{}{}",
+            "# Default tuning of the Kalman-Bucy creep-force estimator (crates/estimator).\n# Every key is optional; unknown keys are rejected. Regenerate with `just fit-prior`.\n\n# Sample rate of the sensor stream [Hz], [10, 2000] (replaced by the input's rate).\nsample_rate_hz = {:?}\n\n{}\n[sensors]\n# White noise, rms per sample at sample_rate_hz (the sensor model of vehicle-dynamics:\n# modest-cost MEMS). Continuous intensity used by the CARE: sigma^2 / sample_rate_hz.\naccel_noise_mps2 = {:?}   # lateral accelerometers [m/s^2], (0, 10]\ngyro_noise_radps = {:?}  # yaw-rate gyros [rad/s], (0, 1]\n\n[force_model]\n# Per-channel first-order Gauss-Markov prior (df/dt = -f/tau + w, q = 2 rms^2 / tau),\n# used only without the coupled table below.\ncorrelation_time_s = {:?}                         # tau [s], [1e-3, 10]\nforce_rms_n = {:?}      # lateral force, wheelsets 1-4 [N], (0, 1e6]\ntorque_rms_nm = {:?}  # yaw torque, wheelsets 1-4 [N m], (0, 1e7]\n\n# Coupled prior of the 8 channels [F1..F4 (N), M1..M4 (N m)]: df/dt = A f + w,\n# E[w w^T] = Q delta; drift_1ps = A (unit_i / (unit_j s)), intensity = Q (unit_i unit_j / s).\n# It replaces the per-channel prior. crates/estimator/src/prior.rs, docs/estimator.md.\n{}{}{}",
             (1e6 / dt).round() / 1e6,
+            vehicle_toml(&self.vehicle),
             d.sensors.accel_noise_mps2,
             d.sensors.gyro_noise_radps,
             fm.correlation_time_s,
@@ -502,6 +537,7 @@ mod tests {
 
     fn plan(runs: Vec<TrainingRun>) -> PriorPlan {
         PriorPlan {
+            vehicle: VehicleInUse::bundled(),
             training: TrainingSet::Recorded(runs),
             settle_s: 2.0,
             lag_distance_m: 1.5,
@@ -528,8 +564,14 @@ mod tests {
         assert!(sched.contains(
             "(3 CSV file(s) after 2 s settling; lag 1.5 m of track, weighting inverse-rms)"
         ));
-        assert_eq!(SpeedSchedule::from_toml_str(&sched).unwrap().point.len(), 2);
+        let parsed = SpeedSchedule::from_toml_str(&sched).unwrap();
+        assert_eq!(parsed.point.len(), 2);
+        // Both record the plan's vehicle.
+        let mk3 = vehicle_dynamics::Vehicle::mk3().id();
+        assert_eq!(parsed.vehicle(), Some(mk3.clone()));
         let tuning = fit.tuning_toml(40.0).unwrap();
+        let t = estimator::EstimatorTuning::from_toml_str(&tuning).unwrap();
+        assert_eq!(t.vehicle(), Some(mk3));
         assert!(tuning.contains("# 45 m/s: lag 7 samples"), "{tuning}");
         assert!(tuning.contains("sample_rate_hz = 200.0"), "{tuning}");
         assert!(
@@ -558,9 +600,8 @@ mod tests {
             seeds: vec![1],
             duration_s: 10.0,
             irregularity_scale: 1.0,
-            vehicle_file: None,
         };
-        let e = set.simulate(2.0).unwrap_err();
+        let e = set.simulate(&VehicleParams::mk3(), 2.0).unwrap_err();
         assert_eq!(
             e.to_string(),
             "--speeds: 4 m/s is outside the accepted range [5, 60] m/s"

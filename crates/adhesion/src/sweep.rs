@@ -27,7 +27,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::Mutex;
-use vehicle_dynamics::{IrregularityLevel, Sample, Scenario, SensorPreset, Simulation};
+use vehicle_dynamics::{
+    IrregularityLevel, Sample, Scenario, SensorPreset, Simulation, VehicleParams,
+};
 
 /// The grid and the options of a sweep.
 #[derive(Debug, Clone)]
@@ -181,32 +183,41 @@ pub struct LayoutSetup {
     pub modes: Option<Arc<ModeModels>>,
 }
 
-/// The set-ups of the bundled vehicle's chain for `layouts` other than the full one (the
-/// full one is the sweep's own): the bundled estimator design for each layout and, with
-/// `imm`, the mode models for `classes` (none for a layout they cannot be built for: the
-/// IMM and the bank are then left out, as `classify` does).
+/// The set-ups of the chain of `vehicle` for `layouts` other than the full one (the full
+/// one is the sweep's own): the estimator design of `estimator` (with the data's speed)
+/// for each layout and, with `imm`, the mode models for `classes` (none for a layout
+/// they cannot be built for: the IMM and the bank are then left out, as `classify`
+/// does). The vehicle of `estimator` is the one whose mode models are built here, and
+/// the check of its prior against the vehicle is the full layout's (a mismatch allowed
+/// there is allowed here).
 ///
 /// # Errors
 /// A layout the estimator cannot work with (named with the sensors it lacks).
 pub fn layout_setups(
     layouts: &[NamedLayout],
-    fixed_prior: bool,
+    estimator: &crate::design::EstimatorOptions,
     dt_s: f64,
     classes: &[String],
     imm: bool,
+    vehicle: &vehicle_dynamics::Vehicle,
 ) -> Result<Vec<LayoutSetup>> {
-    let vehicle = vehicle_dynamics::Vehicle::mk3();
     let mut out = Vec::new();
     for l in layouts {
         if l.layout() == SensorLayout::all() {
             continue;
         }
-        let gains = crate::design::bundled_design_for(fixed_prior, dt_s, &l.layout())
-            .with_context(|| format!("sensor layout '{}'", l.name()))?;
+        let gains = estimator
+            .design_for(
+                true,
+                dt_s,
+                &crate::sensor_map::SensorSet::from_layout(l.layout()),
+            )
+            .with_context(|| format!("sensor layout '{}'", l.name()))?
+            .into_value();
         let modes = if imm {
             crate::chain::mode_models_for(
                 classes,
-                &vehicle,
+                vehicle,
                 dt_s,
                 &crate::sensor_map::SensorSet::from_layout(l.layout()),
             )
@@ -534,15 +545,20 @@ pub fn chain_text(e: &Error) -> String {
         .join(": ")
 }
 
-/// Runs one case: simulate, chain, score; with `case_outputs`, also writes
+/// Runs one case on `vehicle`: simulate, chain, score; with `case_outputs`, also writes
 /// DIR/case-NNNNN.csv atomically.
 ///
 /// # Errors
 /// Whatever stops the case (it becomes the row's status).
-pub fn run_case(case: &Case, setup: &ChainSetup, case_outputs: Option<&Path>) -> Result<Outcome> {
+pub fn run_case(
+    case: &Case,
+    setup: &ChainSetup,
+    vehicle: &VehicleParams,
+    case_outputs: Option<&Path>,
+) -> Result<Outcome> {
     let setup = setup.for_layout(&case.sensor_layout)?;
     let setup = setup.as_ref();
-    let resolved = crate::io::resolve_scenario(case.spec.scenario_file())?;
+    let resolved = crate::io::resolve_scenario_on(case.spec.scenario_file(), vehicle)?;
     let sim = Simulation::new(&resolved.scenario).context("simulation")?;
     let sc = &resolved.scenario;
     match case_outputs {
@@ -556,15 +572,16 @@ pub fn run_case(case: &Case, setup: &ChainSetup, case_outputs: Option<&Path>) ->
     }
 }
 
-/// Runs `cases` on the current rayon pool and writes their rows to `out` in case order,
-/// each flushed as soon as every earlier case has finished; `progress` is called once per
-/// finished case. Returns the number of failed cases.
+/// Runs `cases` on `vehicle` on the current rayon pool and writes their rows to `out` in
+/// case order, each flushed as soon as every earlier case has finished; `progress` is
+/// called once per finished case. Returns the number of failed cases.
 ///
 /// # Errors
 /// A write error on `out` (the cases still run; the first error is returned).
 pub fn run_cases(
     cases: &[Case],
     setup: &ChainSetup,
+    vehicle: &VehicleParams,
     case_outputs: Option<&Path>,
     out: &mut (dyn Write + Send),
     progress: &(dyn Fn() + Sync),
@@ -575,7 +592,7 @@ pub fn run_cases(
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     cases.par_iter().enumerate().for_each(|(pos, case)| {
         let started = std::time::Instant::now();
-        let result = run_case(case, setup, case_outputs);
+        let result = run_case(case, setup, vehicle, case_outputs);
         if result.is_err() {
             failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }

@@ -1,4 +1,4 @@
-//! Training the classifier: constant-adhesion runs of the bundled vehicle (conditions ×
+//! Training the classifier: constant-adhesion runs of a vehicle (conditions ×
 //! speeds × irregularity levels and scales × sensor presets × seeds) through the one
 //! chain ([`crate::chain::Chain::training`] + [`crate::chain::run_scenario`]), their
 //! samples collected by a [`TrainingCollector`] observer, and the calibration fitted to
@@ -10,14 +10,16 @@
 use crate::bail;
 use crate::chain::{Chain, ChainOutput, Feed, Observer, run_scenario};
 use crate::design::EstimatorDesign;
+use crate::design::EstimatorOptions;
 use crate::error::{Result, ResultExt as _};
 use crate::scenarios::{CaseSpec, Route};
+use crate::vehicle::{VehicleInUse, VehicleMismatch};
 use fusion::calibration::{FitSettings, Method, TrainingSample};
 use fusion::indicators::IndicatorParams;
 use fusion::{Calibration, ModeModels};
 use rayon::prelude::*;
 use std::sync::Arc;
-use vehicle_dynamics::{IrregularityLevel, Sample, SensorPreset, Simulation};
+use vehicle_dynamics::{IrregularityLevel, Sample, SensorPreset, Simulation, VehicleParams};
 
 /// Collects a training sample (indicators, IMM probabilities, bank choice) every
 /// `every` samples from `settle_s` on, labelled with the run's class.
@@ -93,8 +95,21 @@ pub struct CalibrationPlan {
     pub select_rules: bool,
     /// Train the mode tracker's methods (IMM and bank) too.
     pub imm: bool,
-    /// Estimate with the bundled tuning's one prior instead of the bundled schedule.
-    pub fixed_prior: bool,
+    /// The vehicle trained on and its estimator (vehicle, tuning, prior): the runs are
+    /// simulated on this vehicle, estimated with this estimator (its prior checked
+    /// against the vehicle, [`crate::vehicle`]), and the calibration records the vehicle.
+    pub estimator: EstimatorOptions,
+}
+
+/// A calibration plan made ready: the vehicle, the estimator design and the mode models,
+/// built once ([`CalibrationPlan::prepare`]).
+#[derive(Clone)]
+pub struct CalibrationSetup<'p> {
+    plan: &'p CalibrationPlan,
+    vehicle: VehicleInUse,
+    gains: EstimatorDesign,
+    modes: Option<Arc<ModeModels>>,
+    mismatch: Option<VehicleMismatch>,
 }
 
 /// A fitted calibration and what it was fitted on.
@@ -135,7 +150,7 @@ impl CalibrationPlan {
             min_accuracy: 0.75,
             select_rules: true,
             imm: true,
-            fixed_prior: false,
+            estimator: EstimatorOptions::default(),
         }
     }
 
@@ -214,15 +229,16 @@ impl CalibrationPlan {
         }
     }
 
-    /// One training run through the one chain (no classifier), its samples.
+    /// One training run on `vehicle` through the one chain (no classifier), its samples.
     fn run(
         &self,
         class: usize,
         case: &CaseSpec,
+        vehicle: &VehicleParams,
         gains: &EstimatorDesign,
         modes: Option<&Arc<ModeModels>>,
     ) -> Result<Vec<TrainingSample>> {
-        let resolved = crate::io::resolve_scenario(case.scenario_file())?;
+        let resolved = crate::io::resolve_scenario_on(case.scenario_file(), vehicle)?;
         let sc = &resolved.scenario;
         let dt = 1.0 / sc.sample_rate_hz;
         let sim = Simulation::new(sc).context("simulation")?;
@@ -233,11 +249,12 @@ impl CalibrationPlan {
         Ok(collect.samples)
     }
 
-    /// The record of what the calibration was fitted on.
-    fn provenance(&self, runs: usize) -> String {
+    /// The record of what the calibration was fitted on (the vehicle by `label`).
+    fn provenance(&self, vehicle_label: &str, runs: usize) -> String {
         format!(
-            "adhesion-cli {} calibrate: bundled Mk3, default estimator tuning, {} training runs of {} s (conditions {}; speeds {:?} m/s; irregularity levels {}; scales {:?}; sensor presets {}; seeds {:?}), samples every {} s after {} s",
+            "adhesion-cli {} calibrate: {vehicle_label}, {}, {} training runs of {} s (conditions {}; speeds {:?} m/s; irregularity levels {}; scales {:?}; sensor presets {}; seeds {:?}), samples every {} s after {} s",
             env!("CARGO_PKG_VERSION"),
+            self.estimator.describe(),
             runs,
             self.duration_s,
             self.conditions.join(", "),
@@ -259,44 +276,89 @@ impl CalibrationPlan {
         )
     }
 
-    /// Runs the training runs and the noise-floor runs on the current rayon pool (install
-    /// a pool to choose the thread count) and fits the calibration.
+    /// Checks the plan and builds what every run shares: the vehicle (from
+    /// [`CalibrationPlan::estimator`]), the estimator design (its prior checked against
+    /// the vehicle) and the mode models.
     ///
     /// # Errors
-    /// An invalid plan; a failing run (named); a fit that fails.
-    pub fn fit(&self) -> Result<CalibrationFit> {
+    /// An invalid plan; a vehicle, tuning or schedule file that cannot be read or is
+    /// invalid; a prior made for another vehicle (unless allowed); a design or mode
+    /// models that cannot be built.
+    pub fn prepare(&self) -> Result<CalibrationSetup<'_>> {
         self.check()?;
-        let gains = crate::design::bundled_design(self.fixed_prior, TRAINING_DT_S)?;
+        let vehicle = crate::io::load_vehicle_in_use(self.estimator.vehicle.as_deref())?;
+        let (gains, mismatch) = self.estimator.design(true, TRAINING_DT_S)?.into_parts();
         let modes = if self.imm {
             Some(crate::chain::mode_models(
                 &self.conditions,
-                &vehicle_dynamics::Vehicle::mk3(),
+                vehicle.vehicle(),
                 TRAINING_DT_S,
             )?)
         } else {
             None
         };
-        let cases = self.cases();
+        Ok(CalibrationSetup {
+            plan: self,
+            vehicle,
+            gains,
+            modes,
+            mismatch,
+        })
+    }
+
+    /// [`CalibrationPlan::prepare`], then [`CalibrationSetup::fit`] (a mismatch a
+    /// [`crate::vehicle::MismatchPolicy::Allow`] let through is not reported: call them
+    /// in turn to see it).
+    ///
+    /// # Errors
+    /// As the two.
+    pub fn fit(&self) -> Result<CalibrationFit> {
+        self.prepare()?.fit()
+    }
+}
+
+impl CalibrationSetup<'_> {
+    /// The vehicle trained on.
+    pub fn vehicle(&self) -> &VehicleInUse {
+        &self.vehicle
+    }
+
+    /// The vehicle mismatch of the estimator's prior that the plan's policy allowed.
+    pub fn mismatch(&self) -> Option<&VehicleMismatch> {
+        self.mismatch.as_ref()
+    }
+
+    /// Runs the training runs and the noise-floor runs on the current rayon pool (install
+    /// a pool to choose the thread count) and fits the calibration, which records the
+    /// vehicle.
+    ///
+    /// # Errors
+    /// A failing run (named); a fit that fails.
+    pub fn fit(&self) -> Result<CalibrationFit> {
+        let plan = self.plan;
+        let (gains, modes) = (&self.gains, self.modes.as_ref());
+        let vehicle = self.vehicle.params();
+        let cases = plan.cases();
         let results: Vec<Result<Vec<TrainingSample>>> = cases
             .par_iter()
-            .map(|(class, c)| self.run(*class, c, &gains, modes.as_ref()))
+            .map(|(class, c)| plan.run(*class, c, vehicle, gains, modes))
             .collect();
         // The estimated-torque noise floor per speed: the same chain on a perfectly smooth
         // track (irregularity scale 0), sensor noise only.
-        let floors: Vec<Result<(f64, f64)>> = self
+        let floors: Vec<Result<(f64, f64)>> = plan
             .speeds_mps
             .par_iter()
             .map(|&v| {
-                let case = self.case(
+                let case = plan.case(
                     0,
                     v,
                     0.0,
-                    self.irregularity_levels[0],
-                    self.sensor_presets[0],
-                    self.seeds.first().copied().unwrap_or(1),
+                    plan.irregularity_levels[0],
+                    plan.sensor_presets[0],
+                    plan.seeds.first().copied().unwrap_or(1),
                 );
-                let mut w: Vec<f64> = self
-                    .run(0, &case, &gains, None)?
+                let mut w: Vec<f64> = plan
+                    .run(0, &case, vehicle, gains, None)?
                     .iter()
                     .map(|s| s.indicators.wavelet_var)
                     .filter(|x| x.is_finite())
@@ -325,11 +387,12 @@ impl CalibrationPlan {
             samples.append(&mut r);
         }
         let settings = FitSettings {
-            classes: self.conditions.clone(),
-            low_classes: self.low_classes.clone(),
-            indicators: self.indicators.clone(),
-            settle_s: self.settle_s,
-            provenance: self.provenance(cases.len()),
+            classes: plan.conditions.clone(),
+            low_classes: plan.low_classes.clone(),
+            indicators: plan.indicators.clone(),
+            settle_s: plan.settle_s,
+            provenance: plan.provenance(&self.vehicle.label(), cases.len()),
+            vehicle: self.vehicle.id().clone(),
             methods: [
                 Method::WaveletVar,
                 Method::Normalised,
@@ -338,15 +401,15 @@ impl CalibrationPlan {
                 Method::Slip,
             ]
             .into_iter()
-            .chain(if self.imm {
+            .chain(if plan.imm {
                 vec![Method::Imm, Method::Bank]
             } else {
                 vec![]
             })
             .collect(),
             noise_floor,
-            min_accuracy: self.min_accuracy,
-            select_rules: self.select_rules,
+            min_accuracy: plan.min_accuracy,
+            select_rules: plan.select_rules,
         };
         let calibration =
             Calibration::fit(&samples, &settings).context("fitting the calibration")?;
@@ -371,7 +434,11 @@ mod tests {
         let cal = Calibration::bundled_mk3().unwrap();
         let plan = CalibrationPlan::bundled();
         plan.check().unwrap();
-        assert_eq!(cal.provenance, plan.provenance(plan.cases().len()));
+        assert_eq!(
+            cal.provenance,
+            plan.provenance("bundled Mk3", plan.cases().len())
+        );
+        assert_eq!(cal.vehicle(), vehicle_dynamics::Vehicle::mk3().id());
         assert_eq!(cal.classes, plan.conditions);
         assert_eq!(cal.settle_s, plan.settle_s);
         assert_eq!(cal.indicators, plan.indicators);

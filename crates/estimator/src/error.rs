@@ -233,6 +233,16 @@ pub enum EstimatorError {
         message: String,
     },
 
+    /// A tuning or schedule gives one of `vehicle_name` and `vehicle_fingerprint`
+    /// without the other.
+    #[error(
+        "{missing} is missing: vehicle_name and vehicle_fingerprint record the vehicle together (give both, or neither)"
+    )]
+    IncompleteVehicleRecord {
+        /// The key that is missing.
+        missing: &'static str,
+    },
+
     /// The vehicle's suspension cannot be written in deflection coordinates (the
     /// deflections plus the body's lateral and yaw coordinates are not independent), or
     /// the reduction to deflection coordinates is not exact.

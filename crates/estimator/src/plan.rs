@@ -175,7 +175,7 @@ impl EstimatorDesign {
         };
         Ok(Self {
             inner: Arc::new(DesignInner {
-                tuning: *tuning,
+                tuning: tuning.clone(),
                 gains,
             }),
         })

@@ -31,7 +31,7 @@
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
-use vehicle_dynamics::Vehicle;
+use vehicle_dynamics::{Fingerprint, Vehicle, VehicleId};
 
 use crate::design::{N_SENSORS, SensorLayout};
 use crate::error::EstimatorError;
@@ -105,11 +105,21 @@ impl SchedulePoint {
     }
 }
 
-/// A speed schedule: design points in strictly increasing speed (at least one).
+/// A speed schedule: design points in strictly increasing speed (at least one), and the
+/// vehicle it was made for (`vehicle_name` and `vehicle_fingerprint`, both or neither).
+/// A schedule with a coupled point (learned from a vehicle's forces by `fit-prior`) is
+/// vehicle-specific and the toolkit refuses it for another vehicle, or when it records
+/// none; one of per-channel points only may record none (hand-set numbers).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
 pub struct SpeedSchedule {
+    /// Name of the vehicle the schedule was made for (with `vehicle_fingerprint`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_name: Option<String>,
+    /// Fingerprint of that vehicle's parameters (16 hexadecimal digits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_fingerprint: Option<Fingerprint>,
     /// The design points, strictly increasing in `speed_mps`.
     pub point: Vec<SchedulePoint>,
 }
@@ -121,9 +131,34 @@ impl SpeedSchedule {
     ///
     /// [`EstimatorError::InvalidTuning`] as [`SpeedSchedule::check`].
     pub fn new(points: Vec<SchedulePoint>) -> Result<Self, EstimatorError> {
-        let s = Self { point: points };
+        let s = Self {
+            vehicle_name: None,
+            vehicle_fingerprint: None,
+            point: points,
+        };
         s.check()?;
         Ok(s)
+    }
+
+    /// The vehicle the schedule was made for, when it records one.
+    #[must_use]
+    pub fn vehicle(&self) -> Option<VehicleId> {
+        crate::tuning::vehicle_record(self.vehicle_name.as_ref(), self.vehicle_fingerprint)
+    }
+
+    /// This schedule recording `vehicle` as the one it was made for.
+    #[must_use]
+    pub fn with_vehicle(mut self, vehicle: &VehicleId) -> Self {
+        self.vehicle_name = Some(vehicle.name().to_string());
+        self.vehicle_fingerprint = Some(vehicle.fingerprint());
+        self
+    }
+
+    /// True when the schedule belongs to one vehicle: a point's prior is coupled
+    /// (learned from a vehicle's forces), or it records a vehicle.
+    #[must_use]
+    pub fn is_vehicle_specific(&self) -> bool {
+        self.point.iter().any(|p| p.coupled.is_some()) || self.vehicle().is_some()
     }
 
     /// Parses and validates a schedule TOML document (`[[point]]` tables; unknown keys
@@ -157,6 +192,7 @@ impl SpeedSchedule {
     ///
     /// [`EstimatorError::InvalidTuning`] naming the field, the value and the range.
     pub fn check(&self) -> Result<(), EstimatorError> {
+        crate::tuning::check_vehicle_record(self.vehicle_name.as_ref(), self.vehicle_fingerprint)?;
         if self.point.is_empty() {
             return Err(EstimatorError::InvalidTuning {
                 field: "point",
@@ -210,7 +246,7 @@ impl SpeedSchedule {
     /// the sensor part of `tuning` kept; the band-pass design speed set to the point's).
     fn tuning_at(&self, tuning: &EstimatorTuning, k: usize) -> EstimatorTuning {
         let p = &self.point[k];
-        let mut t = *tuning;
+        let mut t = tuning.clone();
         let fm = &mut t.force_model;
         fm.design_speed_mps = p.speed_mps;
         fm.coupled = p.coupled;

@@ -47,6 +47,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::EstimatorError;
 use crate::prior::CoupledPrior;
+use vehicle_dynamics::{Fingerprint, VehicleId};
 
 /// Default sample rate \[Hz\].
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 200.0;
@@ -352,13 +353,26 @@ impl SensorBias {
 /// | `sensors` | – | see [`SensorNoise`] | |
 /// | `force_model` | – | see [`ForceModel`] | |
 /// | `sensor_bias` | – | see [`SensorBias`] | |
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// | `vehicle_name`, `vehicle_fingerprint` | – | none | both or neither: the vehicle the force prior was made for |
+///
+/// A tuning with a coupled prior (`[force_model.coupled]`, learned from a vehicle's
+/// forces by `fit-prior`) is vehicle-specific: it records the vehicle it was fitted for
+/// ([`EstimatorTuning::vehicle`]) and the toolkit refuses it for another vehicle. A
+/// tuning with only the per-channel prior may record none (hand-set numbers, used with
+/// any vehicle).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 #[non_exhaustive]
 pub struct EstimatorTuning {
     /// Sample rate of the sensor stream \[Hz\].
     #[serde(default = "d_rate")]
     pub sample_rate_hz: f64,
+    /// Name of the vehicle the force prior was made for (with `vehicle_fingerprint`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_name: Option<String>,
+    /// Fingerprint of that vehicle's parameters (16 hexadecimal digits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle_fingerprint: Option<Fingerprint>,
     /// Sensor noise.
     #[serde(default)]
     pub sensors: SensorNoise,
@@ -446,10 +460,36 @@ impl Default for EstimatorTuning {
     fn default() -> Self {
         Self {
             sample_rate_hz: d_rate(),
+            vehicle_name: None,
+            vehicle_fingerprint: None,
             sensors: SensorNoise::default(),
             force_model: ForceModel::default(),
             sensor_bias: SensorBias::default(),
         }
+    }
+}
+
+/// The vehicle of a `vehicle_name` / `vehicle_fingerprint` pair (`None` unless both).
+pub(crate) fn vehicle_record(
+    name: Option<&String>,
+    fingerprint: Option<Fingerprint>,
+) -> Option<VehicleId> {
+    Some(VehicleId::new(name?.clone(), fingerprint?))
+}
+
+/// `vehicle_name` and `vehicle_fingerprint` come together.
+pub(crate) fn check_vehicle_record(
+    name: Option<&String>,
+    fingerprint: Option<Fingerprint>,
+) -> Result<(), EstimatorError> {
+    match (name, fingerprint) {
+        (Some(_), None) => Err(EstimatorError::IncompleteVehicleRecord {
+            missing: "vehicle_fingerprint",
+        }),
+        (None, Some(_)) => Err(EstimatorError::IncompleteVehicleRecord {
+            missing: "vehicle_name",
+        }),
+        _ => Ok(()),
     }
 }
 
@@ -503,12 +543,34 @@ impl EstimatorTuning {
         toml::to_string(self).unwrap_or_default()
     }
 
+    /// The vehicle the force prior was made for, when the tuning records one.
+    #[must_use]
+    pub fn vehicle(&self) -> Option<VehicleId> {
+        vehicle_record(self.vehicle_name.as_ref(), self.vehicle_fingerprint)
+    }
+
+    /// This tuning recording `vehicle` as the one its prior was made for.
+    #[must_use]
+    pub fn with_vehicle(mut self, vehicle: &VehicleId) -> Self {
+        self.vehicle_name = Some(vehicle.name().to_string());
+        self.vehicle_fingerprint = Some(vehicle.fingerprint());
+        self
+    }
+
+    /// True when the tuning belongs to one vehicle: its prior is coupled (learned from a
+    /// vehicle's forces), or it records a vehicle.
+    #[must_use]
+    pub fn is_vehicle_specific(&self) -> bool {
+        self.force_model.coupled.is_some() || self.vehicle().is_some()
+    }
+
     /// Validates every field against the ranges in the tables above.
     ///
     /// # Errors
     ///
     /// [`EstimatorError::InvalidTuning`] naming the field, the value and the range.
     pub fn check(&self) -> Result<(), EstimatorError> {
+        check_vehicle_record(self.vehicle_name.as_ref(), self.vehicle_fingerprint)?;
         range(
             "sample_rate_hz",
             self.sample_rate_hz,

@@ -46,9 +46,10 @@ use crate::fuzzy::{
     Antecedent, FuzzySystem, LinguisticVariable, MembershipFunction as Mf, Rule, Universe,
 };
 use crate::indicators::{IndicatorParams, Indicators};
+use vehicle_dynamics::{Fingerprint, VehicleId};
 
-/// Current calibration file format version.
-pub const CALIBRATION_VERSION: u32 = 1;
+/// Current calibration file format version (2: the vehicle is recorded, issue #14).
+pub const CALIBRATION_VERSION: u32 = 2;
 
 /// The indicator a method reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -155,6 +156,10 @@ pub struct Calibration {
     pub version: u32,
     /// What the calibration is for and how it was made (free text, kept with the file).
     pub provenance: String,
+    /// Name of the vehicle the calibration was fitted for.
+    pub vehicle_name: String,
+    /// Fingerprint of that vehicle's parameters (16 hexadecimal digits).
+    pub vehicle_fingerprint: Fingerprint,
     /// Class (condition) names, best adhesion first.
     pub classes: Vec<String>,
     /// Classes that raise the low-adhesion alarm.
@@ -211,6 +216,16 @@ pub const SELECTION_TOLERANCE: f64 = 0.005;
 
 /// Weight of the lead method's fallback rules in [`Combination::Lead`].
 pub const LEAD_FALLBACK_WEIGHT: f64 = 0.25;
+
+/// Why a calibration of `version` is refused.
+fn version_refusal(version: u32) -> String {
+    let why = if version < CALIBRATION_VERSION {
+        ": a version 1 calibration does not record the vehicle it was fitted for; make a new one with `adhesion-cli calibrate` (and `--vehicle FILE` for a vehicle of your own)"
+    } else {
+        ""
+    };
+    format!("version {version} is not supported (accepted: {CALIBRATION_VERSION}){why}")
+}
 
 /// Linear interpolation weights of `v` on the ascending grid `xs`: (i, j, t) with value =
 /// (1 − t)·y_i + t·y_j, clamped at the ends.
@@ -293,10 +308,26 @@ impl Calibration {
     /// # Errors
     /// TOML syntax or unknown keys (with the key), inconsistent sizes, values out of range.
     pub fn from_toml_str(text: &str) -> Result<Self, FusionError> {
+        // The version first: an older file lacks keys of this one, and its version says
+        // why better than the first missing key would.
+        #[derive(Deserialize)]
+        struct Version {
+            version: Option<u32>,
+        }
+        if let Ok(Version { version: Some(v) }) = toml::from_str::<Version>(text)
+            && v != CALIBRATION_VERSION
+        {
+            return Err(FusionError::InvalidCalibration(version_refusal(v)));
+        }
         let c: Calibration =
             toml::from_str(text).map_err(|e| FusionError::InvalidCalibration(e.to_string()))?;
         c.check()?;
         Ok(c)
+    }
+
+    /// The vehicle the calibration was fitted for.
+    pub fn vehicle(&self) -> VehicleId {
+        VehicleId::new(self.vehicle_name.clone(), self.vehicle_fingerprint)
     }
 
     /// The bundled Mk3 calibration (`fixtures/calibration/mk3.toml`).
@@ -322,10 +353,7 @@ impl Calibration {
     pub fn check(&self) -> Result<(), FusionError> {
         let bad = |s: String| Err(FusionError::InvalidCalibration(s));
         if self.version != CALIBRATION_VERSION {
-            return bad(format!(
-                "version {} is not supported (accepted: {CALIBRATION_VERSION})",
-                self.version
-            ));
+            return bad(version_refusal(self.version));
         }
         let k = self.classes.len();
         if !(2..=8).contains(&k) {
@@ -618,6 +646,8 @@ pub struct FitSettings {
     pub settle_s: f64,
     /// Free-text provenance written into the file.
     pub provenance: String,
+    /// The vehicle the samples were simulated or recorded on (recorded in the file).
+    pub vehicle: VehicleId,
     /// Methods to calibrate.
     pub methods: Vec<Method>,
     /// Noise floor per speed as `(speed_mps, log10 variance)` (see
@@ -673,6 +703,8 @@ impl Calibration {
         let values = Calibration {
             version: CALIBRATION_VERSION,
             provenance: String::new(),
+            vehicle_name: settings.vehicle.name().to_string(),
+            vehicle_fingerprint: settings.vehicle.fingerprint(),
             classes: settings.classes.clone(),
             low_classes: Vec::new(),
             settle_s: settings.settle_s,
@@ -800,6 +832,8 @@ impl Calibration {
         let cal = Calibration {
             version: CALIBRATION_VERSION,
             provenance: settings.provenance.clone(),
+            vehicle_name: settings.vehicle.name().to_string(),
+            vehicle_fingerprint: settings.vehicle.fingerprint(),
             classes: settings.classes.clone(),
             low_classes: settings.low_classes.clone(),
             settle_s: settings.settle_s,

@@ -77,7 +77,7 @@ fn main() {
     let vehicle = Vehicle::mk3();
     let schedule = SpeedSchedule::bundled_default().expect("schedule");
     let with = EstimatorTuning::bundled_default().expect("tuning");
-    let mut without = with;
+    let mut without = with.clone();
     without.sensor_bias = SensorBias::disabled();
     let build = |t: &EstimatorTuning| {
         Arc::new(ScheduledGains::new(&vehicle, t, &SensorLayout::all(), &schedule).expect("gains"))

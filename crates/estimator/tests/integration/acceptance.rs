@@ -97,7 +97,7 @@ fn all_r2() -> Vec<R2Row> {
         shipped.sensor_bias.enabled,
         "the shipped tuning has bias states"
     );
-    let mut bundled = shipped;
+    let mut bundled = shipped.clone();
     bundled.sensor_bias.enabled = false;
     let with_bias =
         Arc::new(EstimatorGains::new(&vehicle, &shipped, &SensorLayout::all()).unwrap());

@@ -358,7 +358,7 @@ fn diagonal_coupled_prior_gives_the_gauss_markov_gains() {
             fm.torque_rms_nm[c - 4]
         }
     });
-    let mut coupled = base;
+    let mut coupled = base.clone();
     coupled.force_model.coupled = Some(CoupledPrior::diagonal(fm.correlation_time_s, &rms));
     let g0 = EstimatorGains::new(&vehicle, &base, &SensorLayout::all()).unwrap();
     let g1 = EstimatorGains::new(&vehicle, &coupled, &SensorLayout::all()).unwrap();

@@ -49,6 +49,63 @@ fn bundled_schedule_parses_and_round_trips() {
     assert_eq!(SpeedSchedule::from_toml_str(&text).unwrap(), s);
 }
 
+/// The bundled schedule and tuning record the bundled Mk3 (they were fitted on it) and
+/// keep the record through a TOML round trip; a record is both keys or neither; a
+/// per-channel prior without a record is not vehicle-specific, a coupled one is.
+#[test]
+fn schedules_and_tunings_record_their_vehicle() {
+    let mk3 = Vehicle::mk3().id();
+    let s = SpeedSchedule::bundled_default().unwrap();
+    assert_eq!(s.vehicle(), Some(mk3.clone()));
+    let t = EstimatorTuning::bundled_default().unwrap();
+    assert_eq!(t.vehicle(), Some(mk3.clone()));
+    let again = EstimatorTuning::from_toml_str(&t.to_toml_string()).unwrap();
+    assert_eq!(again.vehicle(), Some(mk3.clone()));
+    assert!(s.is_vehicle_specific() && t.is_vehicle_specific());
+
+    let plain = EstimatorTuning::default();
+    assert_eq!(plain.vehicle(), None);
+    assert!(!plain.is_vehicle_specific());
+    assert!(plain.clone().with_vehicle(&mk3).is_vehicle_specific());
+    let mut coupled = plain.clone();
+    coupled.force_model.coupled = t.force_model.coupled;
+    assert!(coupled.is_vehicle_specific());
+
+    let p = SchedulePoint::new(30.0, 0.05, [300.0; 4], [1000.0; 4]);
+    let hand = SpeedSchedule::new(vec![p]).unwrap();
+    assert!(!hand.is_vehicle_specific());
+    let bound = hand.clone().with_vehicle(&mk3);
+    assert_eq!(bound.vehicle(), Some(mk3.clone()));
+    let text = toml::to_string(&bound).unwrap();
+    assert!(
+        text.contains(&format!("vehicle_fingerprint = \"{}\"", mk3.fingerprint())),
+        "{text}"
+    );
+    assert_eq!(SpeedSchedule::from_toml_str(&text).unwrap(), bound);
+
+    let point = "[[point]]\nspeed_mps = 30.0\ncorrelation_time_s = 0.05\nforce_rms_n = [1.0, 1.0, 1.0, 1.0]\ntorque_rms_nm = [1.0, 1.0, 1.0, 1.0]\n";
+    for (head, needle) in [
+        ("vehicle_name = \"x\"\n", "vehicle_fingerprint is missing"),
+        (
+            "vehicle_fingerprint = \"0123456789abcdef\"\n",
+            "vehicle_name is missing",
+        ),
+        (
+            "vehicle_name = \"x\"\nvehicle_fingerprint = \"0123\"\n",
+            "16 hexadecimal digits",
+        ),
+    ] {
+        let e = SpeedSchedule::from_toml_str(&format!("{head}{point}"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{e}");
+        let e = EstimatorTuning::from_toml_str(head)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{e}");
+    }
+}
+
 #[test]
 fn schedule_rejects_bad_input() {
     let p = |v: f64, tau: f64| SchedulePoint::new(v, tau, [300.0; 4], [1000.0; 4]);

@@ -555,6 +555,7 @@ fn settings(methods: Vec<Method>) -> FitSettings {
         indicators: IndicatorParams::default(),
         settle_s: 6.0,
         provenance: "synthetic test".into(),
+        vehicle: vehicle_dynamics::Vehicle::mk3().id(),
         methods,
         noise_floor: vec![],
         min_accuracy: 0.75,
@@ -925,5 +926,54 @@ fn rule_selection_keeps_the_best_method_and_never_loses_training_accuracy() {
 fn method_index_is_its_position_in_all() {
     for (i, m) in Method::ALL.iter().enumerate() {
         assert_eq!(m.index(), i);
+    }
+}
+
+/// A calibration records the vehicle it was fitted for (from the fit's settings, kept
+/// through its TOML); the bundled one records the bundled Mk3; a version 1 file, which
+/// records none, is refused saying so and how to make a new one; version 2 needs both
+/// keys.
+#[test]
+fn a_calibration_records_its_vehicle() {
+    let (samples, _) = synthetic(7, &[20.0, 40.0]);
+    let mut s = settings(vec![Method::WaveletVar]);
+    let other = vehicle_dynamics::VehicleId::new(
+        "test coach",
+        vehicle_dynamics::Fingerprint::from_u64(0x0123_4567_89ab_cdef),
+    );
+    s.vehicle = other.clone();
+    let cal = Calibration::fit(&samples, &s).unwrap();
+    assert_eq!(cal.vehicle(), other);
+    let text = cal.to_toml_string().unwrap();
+    assert!(
+        text.contains("vehicle_fingerprint = \"0123456789abcdef\""),
+        "{text}"
+    );
+    assert_eq!(Calibration::from_toml_str(&text).unwrap().vehicle(), other);
+    assert_eq!(
+        Calibration::bundled_mk3().unwrap().vehicle(),
+        vehicle_dynamics::Vehicle::mk3().id()
+    );
+
+    let v1 = text.replace("version = 2", "version = 1");
+    assert_ne!(v1, text);
+    let e = Calibration::from_toml_str(&v1).unwrap_err().to_string();
+    assert!(
+        e.contains("version 1 is not supported (accepted: 2)")
+            && e.contains("does not record the vehicle")
+            && e.contains("adhesion-cli calibrate"),
+        "{e}"
+    );
+    for key in ["vehicle_name", "vehicle_fingerprint"] {
+        let without: String = text
+            .lines()
+            .filter(|l| !l.starts_with(key))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(without, text);
+        let e = Calibration::from_toml_str(&without)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("missing field `{key}`")), "{e}");
     }
 }
