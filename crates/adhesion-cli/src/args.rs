@@ -193,14 +193,15 @@ pub enum Command {
     /// routes) in parallel; one summary row per case, flushed in case order; --resume,
     /// --shard K/N.
     ///
-    /// Columns (63 with the four bundled classes; docs/file-formats.md lists each): the
+    /// Columns (65 with the four bundled classes; docs/sweep.md lists each): the
     /// case (case, condition, irregularity_scale, speed_mps, seed, duration_s), status (ok
     /// or the error), R² per channel (r2_ws{1..4}_force_lat, r2_ws{1..4}_torque_yaw),
     /// flange_samples, the fused classification (accuracy, low_alarm_accuracy, changes,
     /// changes_detected, median delays, false alarms and exposure, and the same for the
     /// low-adhesion alarm), each method's accuracy_<method> and
     /// low_alarm_accuracy_<method>, the confusion counts n_<truth>_as_<class>, then
-    /// irregularity_level, sensor_preset, route and run_time_s (the only column that
+    /// irregularity_level, sensor_preset, route, sensor_layout, vehicle_fingerprint
+    /// (the vehicle of every case: --vehicle) and run_time_s (the only column that
     /// depends on the machine). Exit status: the number of failed cases (capped at 100).
     Sweep(crate::sweep::SweepArgs),
 

@@ -129,7 +129,7 @@ pub struct MergeArgs {
 /// The sample interval of the sweep's simulations \[s\] (the simulator's default 200 Hz).
 const DT_S: f64 = 1.0 / 200.0;
 
-fn plan(a: &SweepArgs) -> SweepPlan {
+fn plan(a: &SweepArgs, vehicle: &adhesion::vehicle::VehicleInUse) -> SweepPlan {
     SweepPlan {
         conditions: a.conditions.clone(),
         irregularity_scales: a.irregularity_scales.clone(),
@@ -140,24 +140,16 @@ fn plan(a: &SweepArgs) -> SweepPlan {
         routes: a.routes.clone(),
         sensor_layouts: a.sensor_layouts.clone(),
         duration_s: a.duration,
+        vehicle: vehicle.id().fingerprint(),
     }
 }
 
 /// Runs the command; returns the number of failed cases.
 pub fn run(a: &SweepArgs) -> Result<usize> {
-    let plan = plan(a);
-    plan.check()?;
-    if let Some(dir) = &a.case_outputs {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("--case-outputs: cannot create {}", dir.display()))?;
-    }
-    let all = plan.cases();
-    let mine: Vec<Case> = match a.shard {
-        Some((k, n)) => all.into_iter().filter(|c| c.index % n == k - 1).collect(),
-        None => all,
-    };
     let policy = a.vehicle_check.policy();
     let vehicle = adhesion::io::load_vehicle_in_use(a.vehicle.as_deref())?;
+    let plan = plan(a, &vehicle);
+    plan.check()?;
     let estimator = EstimatorOptions {
         vehicle: a.vehicle.clone(),
         tuning: a.tuning.clone(),
@@ -174,6 +166,15 @@ pub fn run(a: &SweepArgs) -> Result<usize> {
     )?;
     let (calibration, modes) =
         crate::config::calibration_and_modes(&a.classify, &vehicle, policy, DT_S)?;
+    if let Some(dir) = &a.case_outputs {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--case-outputs: cannot create {}", dir.display()))?;
+    }
+    let all = plan.cases();
+    let mine: Vec<Case> = match a.shard {
+        Some((k, n)) => all.into_iter().filter(|c| c.index % n == k - 1).collect(),
+        None => all,
+    };
     let layout = SummaryLayout::new(&calibration.classes);
     let header = layout.header();
     let (file, done) = adhesion::io::open_summary(&a.output, a.resume, &header, &mine)?;

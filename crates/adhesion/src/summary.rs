@@ -319,6 +319,7 @@ impl SweepSummary {
             ("sensor_preset", "sensor errors"),
             ("route", "route"),
             ("sensor_layout", "sensor layout"),
+            ("vehicle_fingerprint", "vehicle (fingerprint)"),
         ] {
             // Older summaries lack the later descriptor columns.
             if !self.headers.iter().any(|h| h == key) {
@@ -337,7 +338,11 @@ impl SweepSummary {
             });
             let optional = matches!(
                 key,
-                "irregularity_level" | "sensor_preset" | "route" | "sensor_layout"
+                "irregularity_level"
+                    | "sensor_preset"
+                    | "route"
+                    | "sensor_layout"
+                    | "vehicle_fingerprint"
             );
             if optional && groups.len() < 2 {
                 continue;

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::Mutex;
 use vehicle_dynamics::{
-    IrregularityLevel, Sample, Scenario, SensorPreset, Simulation, VehicleParams,
+    Fingerprint, IrregularityLevel, Sample, Scenario, SensorPreset, Simulation, VehicleParams,
 };
 
 /// The grid and the options of a sweep.
@@ -52,6 +52,9 @@ pub struct SweepPlan {
     pub sensor_layouts: Vec<NamedLayout>,
     /// Duration of each case \[s\].
     pub duration_s: f64,
+    /// The fingerprint of the vehicle every case runs on (a summary column, so that a
+    /// resumed or merged sweep is one vehicle's).
+    pub vehicle: Fingerprint,
 }
 
 /// One case of the grid.
@@ -63,12 +66,14 @@ pub struct Case {
     pub spec: CaseSpec,
     /// The sensors the chain reads.
     pub sensor_layout: NamedLayout,
+    /// The fingerprint of the vehicle it runs on.
+    pub vehicle: Fingerprint,
 }
 
 impl Case {
     /// The summary columns that identify the case, with the values its row holds (the
     /// row writer and the `--resume` check both use them).
-    pub fn key_cells(&self) -> [(&'static str, String); 10] {
+    pub fn key_cells(&self) -> [(&'static str, String); 11] {
         let c = &self.spec;
         [
             ("case", self.index.to_string()),
@@ -84,6 +89,7 @@ impl Case {
             ("sensor_preset", c.sensor_preset.name().to_string()),
             ("route", c.route.name().to_string()),
             ("sensor_layout", self.sensor_layout.name().to_string()),
+            ("vehicle_fingerprint", self.vehicle.to_string()),
         ]
     }
 }
@@ -135,6 +141,7 @@ impl SweepPlan {
                                                 duration_s: self.duration_s,
                                             },
                                             sensor_layout: sensor_layout.clone(),
+                                            vehicle: self.vehicle,
                                         });
                                     }
                                 }
@@ -394,11 +401,12 @@ pub struct SummaryLayout {
 }
 
 /// Case descriptors written just before `run_time_s`.
-const EXTRA_CASE_COLUMNS: [&str; 4] = [
+const EXTRA_CASE_COLUMNS: [&str; 5] = [
     "irregularity_level",
     "sensor_preset",
     "route",
     "sensor_layout",
+    "vehicle_fingerprint",
 ];
 
 /// The fused classification's summary fields in a sweep row (names of
@@ -530,9 +538,10 @@ impl SummaryLayout {
             preset,
             route,
             layout,
+            vehicle,
         ] = case.key_cells().map(|(_, v)| v);
         format!(
-            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{layout},{run_time_s:.3}\n"
+            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{layout},{vehicle},{run_time_s:.3}\n"
         )
     }
 }
@@ -783,26 +792,28 @@ mod tests {
             routes: vec![Route::Straight],
             sensor_layouts: vec![NamedLayout::full()],
             duration_s: 30.0,
+            vehicle: vehicle_dynamics::Vehicle::mk3().id().fingerprint(),
         }
     }
 
-    /// The layout for the four bundled classes is the summary's published layout: 76
+    /// The layout for the four bundled classes is the summary's published layout: 65
     /// columns, the 16 confusion counts in truth-major order, the case descriptors last
     /// before the run time.
     #[test]
     fn the_summary_layout_follows_the_classes() {
         let four: Vec<String> = ["dry", "wet", "low", "very-low"].map(String::from).into();
         let c = SummaryLayout::new(&four).columns();
-        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 4 + 1);
+        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 5 + 1);
         assert_eq!(c[STATUS_COLUMN], "status");
         assert!(c.contains(&"n_very-low_as_wet".to_string()));
         assert_eq!(
-            &c[c.len() - 5..],
+            &c[c.len() - 6..],
             [
                 "irregularity_level",
                 "sensor_preset",
                 "route",
                 "sensor_layout",
+                "vehicle_fingerprint",
                 "run_time_s"
             ]
         );

@@ -22,3 +22,4 @@ mod run;
 mod signals;
 mod simulate;
 mod sweep;
+mod vehicle;
