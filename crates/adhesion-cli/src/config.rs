@@ -16,14 +16,12 @@ use std::sync::Arc;
 /// through (standard error; the library never prints).
 pub fn warn_mismatch(mismatch: Option<&VehicleMismatch>) {
     if let Some(m) = mismatch {
-        let made_for = m
-            .made_for()
-            .map_or_else(|| "no recorded vehicle".to_string(), ToString::to_string);
-        eprintln!(
-            "warning: --allow-vehicle-mismatch: using {} (made for {made_for}) with the vehicle {}",
-            m.origin(),
-            m.used()
-        );
+        let (origin, used) = (m.origin(), m.used());
+        let what = match m.made_for() {
+            Some(v) => format!("{origin} was made for {v}, not for the vehicle in use, {used}"),
+            None => format!("{origin} records no vehicle (the vehicle in use is {used})"),
+        };
+        eprintln!("warning: --allow-vehicle-mismatch: {what}; using it anyway");
     }
 }
 

@@ -65,6 +65,9 @@ fn bundled_priors_are_reproduced() {
     // (sin, exp) may differ in the last bit between platforms.
     let got = SpeedSchedule::from_toml_str(&std::fs::read_to_string(&s).unwrap()).unwrap();
     let want = SpeedSchedule::from_toml_str(&fixture("speed_schedule.toml")).unwrap();
+    // Both record the bundled Mk3, the vehicle they were fitted on.
+    let mk3 = Some(vehicle_dynamics::Vehicle::mk3().id());
+    assert_eq!((got.vehicle(), want.vehicle()), (mk3.clone(), mk3.clone()));
     assert_eq!(got.point.len(), want.point.len());
     for (g, w) in got.point.iter().zip(&want.point) {
         assert_eq!(g.speed_mps, w.speed_mps);
@@ -76,6 +79,7 @@ fn bundled_priors_are_reproduced() {
     }
     let got = EstimatorTuning::from_toml_str(&std::fs::read_to_string(&t).unwrap()).unwrap();
     let want = EstimatorTuning::from_toml_str(&fixture("default.toml")).unwrap();
+    assert_eq!((got.vehicle(), want.vehicle()), (mk3.clone(), mk3));
     close(
         &got.force_model.coupled.unwrap(),
         &want.force_model.coupled.unwrap(),

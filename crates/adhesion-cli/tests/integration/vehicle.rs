@@ -190,10 +190,15 @@ fn the_mk3_calibration_with_another_vehicle_is_refused_unless_allowed() {
     let err = String::from_utf8_lossy(&out.stderr);
     let warnings: Vec<&str> = err
         .lines()
-        .filter(|l| l.starts_with("warning: --allow-vehicle-mismatch: using "))
+        .filter(|l| {
+            l.starts_with("warning: --allow-vehicle-mismatch: ") && l.ends_with("; using it anyway")
+        })
         .collect();
     assert_eq!(warnings.len(), 2, "{err}");
-    assert!(warnings[0].contains(&format!("calibration file {}", cal.display())));
+    assert!(warnings[0].contains(&format!(
+        "calibration file {} was made for {MK3_NAME} {MK3_FINGERPRINT}, not for the vehicle in use, \"Heavier test coach\"",
+        cal.display()
+    )));
     assert!(warnings[1].contains("the bundled speed schedule"), "{err}");
     assert!(warnings.iter().all(|w| w.contains("Heavier test coach")));
     let rows = std::fs::read_to_string(&target).unwrap().lines().count();
@@ -273,7 +278,10 @@ fn estimate_checks_the_prior_it_uses() {
     .concat());
     let warning = String::from_utf8_lossy(&allowed.stderr);
     assert!(
-        warning.contains("(made for no recorded vehicle)"),
+        warning.contains(&format!(
+            "warning: --allow-vehicle-mismatch: schedule file {} records no vehicle (the vehicle in use is {MK3_NAME} {MK3_FINGERPRINT}); using it anyway",
+            old.display()
+        )),
         "{warning}"
     );
 }

@@ -397,8 +397,9 @@ fn smoother_matches_naive_rts() {
     assert!(FixedLagSmoother::new(g, 0).is_err());
 }
 
-/// Tuning TOML: the bundled file is the default plus the fitted coupled prior; unknown
-/// keys and bad values are refused with the field named.
+/// Tuning TOML: the bundled file is the default plus the fitted coupled prior and the
+/// vehicle it was fitted for; unknown keys and bad values are refused with the field
+/// named.
 #[test]
 fn tuning_toml() {
     let mut bundled = EstimatorTuning::bundled_default().unwrap();
@@ -407,6 +408,12 @@ fn tuning_toml() {
         "the bundled prior is coupled"
     );
     bundled.force_model.coupled = None;
+    assert_eq!(
+        bundled.vehicle(),
+        Some(vehicle_dynamics::Vehicle::mk3().id())
+    );
+    bundled.vehicle_name = None;
+    bundled.vehicle_fingerprint = None;
     assert_eq!(bundled, EstimatorTuning::default());
     let t = EstimatorTuning::from_toml_str("[sensors]\naccel_noise_mps2 = 0.01\n").unwrap();
     assert_eq!(t.sensors.accel_noise_mps2, 0.01);

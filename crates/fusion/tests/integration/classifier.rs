@@ -458,7 +458,7 @@ fn inconsistent_calibrations_are_refused_naming_the_field() {
             assert!(e.contains(n), "`{n}` not in: {e}");
         }
     };
-    bad(&|c| c.version = 2, &["version 2", "accepted: 1"]);
+    bad(&|c| c.version = 3, &["version 3", "accepted: 2"]);
     bad(
         &|c| c.classes = vec!["dry".into()],
         &["1 classes", "2 ..= 8"],
