@@ -10,7 +10,9 @@ use estimator::{EstimatorTuning, SensorLayout};
 use vehicle_dynamics::Vehicle;
 
 /// The bundled design for the bundled vehicle at sample interval `dt_s`: the bundled speed
-/// schedule, or the one prior of the bundled tuning with `fixed_prior`.
+/// schedule, or the one prior of the bundled tuning with `fixed_prior`, on the bundled Mk3
+/// they were fitted for (so no vehicle check is needed; for any other vehicle use
+/// [`EstimatorOptions::design`], which checks).
 ///
 /// # Errors
 /// A sample rate outside 10–2000 Hz; a design the estimator refuses.

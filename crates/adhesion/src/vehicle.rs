@@ -137,13 +137,15 @@ impl VehicleMismatch {
         let (origin, used, name, remedy) =
             (&self.origin, &self.used, self.artefact.name(), &self.remedy);
         let what = match &self.made_for {
-            Some(m) => format!("{origin} was made for the vehicle {m}"),
+            Some(m) => {
+                format!("{origin} was made for the vehicle {m}, not for the vehicle in use, {used}")
+            }
             None => format!(
-                "{origin} does not record the vehicle it was made for (no vehicle_name and vehicle_fingerprint: written before the toolkit recorded them), and its learned prior belongs to one vehicle"
+                "{origin} does not record the vehicle it was made for (no vehicle_name and vehicle_fingerprint: written before the toolkit recorded them), and its learned prior belongs to one vehicle; the vehicle in use is {used}"
             ),
         };
         format!(
-            "{what}, not for the vehicle in use, {used}: make a {name} for this vehicle with {remedy} (a study may use it anyway with --allow-vehicle-mismatch)"
+            "{what}: make a {name} for this vehicle with {remedy} (a study may use it anyway with --allow-vehicle-mismatch)"
         )
     }
 }
