@@ -603,6 +603,34 @@ case,condition,irregularity_scale,speed_mps,status,accuracy,accuracy_slip,n_dry_
         );
     }
 
+    /// A summary of two vehicles' cases (e.g. merged) gets a table per vehicle; one
+    /// vehicle's gets none (the control).
+    #[test]
+    fn a_table_per_vehicle_when_there_are_two() {
+        let csv = |second: &str| {
+            format!(
+                "\
+case,condition,irregularity_scale,speed_mps,status,accuracy,n_dry_as_dry,n_dry_as_ice,n_ice_as_dry,n_ice_as_ice,vehicle_fingerprint
+0,dry,1,30,ok,0.9,9,1,0,0,02c93b09eb3a3f11
+1,ice,1,30,ok,0.5,0,0,5,5,{second}
+"
+            )
+        };
+        let two = SweepSummary::read(csv("e0499ceaba9399a5").as_bytes(), "t.csv").unwrap();
+        let md = two.markdown(&strings(&["ice"]));
+        assert!(
+            md.contains("| vehicle (fingerprint) | fused |")
+                && md.contains("| 02c93b09eb3a3f11 | 90.0 % |")
+                && md.contains("| e0499ceaba9399a5 | 50.0 % |"),
+            "{md}"
+        );
+        let one = SweepSummary::read(csv("02c93b09eb3a3f11").as_bytes(), "t.csv").unwrap();
+        assert!(
+            !one.markdown(&strings(&["ice"]))
+                .contains("vehicle (fingerprint)")
+        );
+    }
+
     #[test]
     fn refuses_what_is_not_a_summary() {
         let e = SweepSummary::read("time_s,a\n0,1\n".as_bytes(), "x.csv").unwrap_err();
