@@ -27,7 +27,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::Mutex;
-use vehicle_dynamics::{IrregularityLevel, Sample, Scenario, SensorPreset, Simulation};
+use vehicle_dynamics::{
+    Fingerprint, IrregularityLevel, Sample, Scenario, SensorPreset, Simulation, VehicleParams,
+};
 
 /// The grid and the options of a sweep.
 #[derive(Debug, Clone)]
@@ -50,6 +52,9 @@ pub struct SweepPlan {
     pub sensor_layouts: Vec<NamedLayout>,
     /// Duration of each case \[s\].
     pub duration_s: f64,
+    /// The fingerprint of the vehicle every case runs on (a summary column, so that a
+    /// resumed or merged sweep is one vehicle's).
+    pub vehicle: Fingerprint,
 }
 
 /// One case of the grid.
@@ -61,12 +66,14 @@ pub struct Case {
     pub spec: CaseSpec,
     /// The sensors the chain reads.
     pub sensor_layout: NamedLayout,
+    /// The fingerprint of the vehicle it runs on.
+    pub vehicle: Fingerprint,
 }
 
 impl Case {
     /// The summary columns that identify the case, with the values its row holds (the
     /// row writer and the `--resume` check both use them).
-    pub fn key_cells(&self) -> [(&'static str, String); 10] {
+    pub fn key_cells(&self) -> [(&'static str, String); 11] {
         let c = &self.spec;
         [
             ("case", self.index.to_string()),
@@ -82,6 +89,7 @@ impl Case {
             ("sensor_preset", c.sensor_preset.name().to_string()),
             ("route", c.route.name().to_string()),
             ("sensor_layout", self.sensor_layout.name().to_string()),
+            ("vehicle_fingerprint", self.vehicle.to_string()),
         ]
     }
 }
@@ -133,6 +141,7 @@ impl SweepPlan {
                                                 duration_s: self.duration_s,
                                             },
                                             sensor_layout: sensor_layout.clone(),
+                                            vehicle: self.vehicle,
                                         });
                                     }
                                 }
@@ -181,32 +190,41 @@ pub struct LayoutSetup {
     pub modes: Option<Arc<ModeModels>>,
 }
 
-/// The set-ups of the bundled vehicle's chain for `layouts` other than the full one (the
-/// full one is the sweep's own): the bundled estimator design for each layout and, with
-/// `imm`, the mode models for `classes` (none for a layout they cannot be built for: the
-/// IMM and the bank are then left out, as `classify` does).
+/// The set-ups of the chain of `vehicle` for `layouts` other than the full one (the full
+/// one is the sweep's own): the estimator design of `estimator` (with the data's speed)
+/// for each layout and, with `imm`, the mode models for `classes` (none for a layout
+/// they cannot be built for: the IMM and the bank are then left out, as `classify`
+/// does). The vehicle of `estimator` is the one whose mode models are built here, and
+/// the check of its prior against the vehicle is the full layout's (a mismatch allowed
+/// there is allowed here).
 ///
 /// # Errors
 /// A layout the estimator cannot work with (named with the sensors it lacks).
 pub fn layout_setups(
     layouts: &[NamedLayout],
-    fixed_prior: bool,
+    estimator: &crate::design::EstimatorOptions,
     dt_s: f64,
     classes: &[String],
     imm: bool,
+    vehicle: &vehicle_dynamics::Vehicle,
 ) -> Result<Vec<LayoutSetup>> {
-    let vehicle = vehicle_dynamics::Vehicle::mk3();
     let mut out = Vec::new();
     for l in layouts {
         if l.layout() == SensorLayout::all() {
             continue;
         }
-        let gains = crate::design::bundled_design_for(fixed_prior, dt_s, &l.layout())
-            .with_context(|| format!("sensor layout '{}'", l.name()))?;
+        let gains = estimator
+            .design_for(
+                true,
+                dt_s,
+                &crate::sensor_map::SensorSet::from_layout(l.layout()),
+            )
+            .with_context(|| format!("sensor layout '{}'", l.name()))?
+            .into_value();
         let modes = if imm {
             crate::chain::mode_models_for(
                 classes,
-                &vehicle,
+                vehicle,
                 dt_s,
                 &crate::sensor_map::SensorSet::from_layout(l.layout()),
             )
@@ -383,11 +401,12 @@ pub struct SummaryLayout {
 }
 
 /// Case descriptors written just before `run_time_s`.
-const EXTRA_CASE_COLUMNS: [&str; 4] = [
+const EXTRA_CASE_COLUMNS: [&str; 5] = [
     "irregularity_level",
     "sensor_preset",
     "route",
     "sensor_layout",
+    "vehicle_fingerprint",
 ];
 
 /// The fused classification's summary fields in a sweep row (names of
@@ -519,9 +538,10 @@ impl SummaryLayout {
             preset,
             route,
             layout,
+            vehicle,
         ] = case.key_cells().map(|(_, v)| v);
         format!(
-            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{layout},{run_time_s:.3}\n"
+            "{i},{condition},{scale},{speed},{seed},{duration},{status},{rest},{level},{preset},{route},{layout},{vehicle},{run_time_s:.3}\n"
         )
     }
 }
@@ -534,15 +554,20 @@ pub fn chain_text(e: &Error) -> String {
         .join(": ")
 }
 
-/// Runs one case: simulate, chain, score; with `case_outputs`, also writes
+/// Runs one case on `vehicle`: simulate, chain, score; with `case_outputs`, also writes
 /// DIR/case-NNNNN.csv atomically.
 ///
 /// # Errors
 /// Whatever stops the case (it becomes the row's status).
-pub fn run_case(case: &Case, setup: &ChainSetup, case_outputs: Option<&Path>) -> Result<Outcome> {
+pub fn run_case(
+    case: &Case,
+    setup: &ChainSetup,
+    vehicle: &VehicleParams,
+    case_outputs: Option<&Path>,
+) -> Result<Outcome> {
     let setup = setup.for_layout(&case.sensor_layout)?;
     let setup = setup.as_ref();
-    let resolved = crate::io::resolve_scenario(case.spec.scenario_file())?;
+    let resolved = crate::io::resolve_scenario_on(case.spec.scenario_file(), vehicle)?;
     let sim = Simulation::new(&resolved.scenario).context("simulation")?;
     let sc = &resolved.scenario;
     match case_outputs {
@@ -556,15 +581,16 @@ pub fn run_case(case: &Case, setup: &ChainSetup, case_outputs: Option<&Path>) ->
     }
 }
 
-/// Runs `cases` on the current rayon pool and writes their rows to `out` in case order,
-/// each flushed as soon as every earlier case has finished; `progress` is called once per
-/// finished case. Returns the number of failed cases.
+/// Runs `cases` on `vehicle` on the current rayon pool and writes their rows to `out` in
+/// case order, each flushed as soon as every earlier case has finished; `progress` is
+/// called once per finished case. Returns the number of failed cases.
 ///
 /// # Errors
 /// A write error on `out` (the cases still run; the first error is returned).
 pub fn run_cases(
     cases: &[Case],
     setup: &ChainSetup,
+    vehicle: &VehicleParams,
     case_outputs: Option<&Path>,
     out: &mut (dyn Write + Send),
     progress: &(dyn Fn() + Sync),
@@ -575,7 +601,7 @@ pub fn run_cases(
     let io_error: Mutex<Option<std::io::Error>> = Mutex::new(None);
     cases.par_iter().enumerate().for_each(|(pos, case)| {
         let started = std::time::Instant::now();
-        let result = run_case(case, setup, case_outputs);
+        let result = run_case(case, setup, vehicle, case_outputs);
         if result.is_err() {
             failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
@@ -766,26 +792,28 @@ mod tests {
             routes: vec![Route::Straight],
             sensor_layouts: vec![NamedLayout::full()],
             duration_s: 30.0,
+            vehicle: vehicle_dynamics::Vehicle::mk3().id().fingerprint(),
         }
     }
 
-    /// The layout for the four bundled classes is the summary's published layout: 76
+    /// The layout for the four bundled classes is the summary's published layout: 65
     /// columns, the 16 confusion counts in truth-major order, the case descriptors last
     /// before the run time.
     #[test]
     fn the_summary_layout_follows_the_classes() {
         let four: Vec<String> = ["dry", "wet", "low", "very-low"].map(String::from).into();
         let c = SummaryLayout::new(&four).columns();
-        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 4 + 1);
+        assert_eq!(c.len(), 7 + 8 + 1 + 13 + 2 * Method::ALL.len() + 16 + 5 + 1);
         assert_eq!(c[STATUS_COLUMN], "status");
         assert!(c.contains(&"n_very-low_as_wet".to_string()));
         assert_eq!(
-            &c[c.len() - 5..],
+            &c[c.len() - 6..],
             [
                 "irregularity_level",
                 "sensor_preset",
                 "route",
                 "sensor_layout",
+                "vehicle_fingerprint",
                 "run_time_s"
             ]
         );
