@@ -196,7 +196,7 @@ pub struct ModeTrackerConfig {
 impl ModeTrackerConfig {
     /// The four presets (dry, wet, low, very low) with their initial slopes
     /// `(k_A + k_S)/2`, the default [`ModeDesign`], design speeds 10, 15, …, 60 m/s,
-    /// mean sojourn 20 s, bank window 2 s.
+    /// mean sojourn 20 s, bank window 2 s, the default bank pre-filter (10 Hz, 4th order).
     #[must_use]
     pub fn presets() -> Self {
         Self::with_slopes(
