@@ -360,7 +360,7 @@ pub struct ClassifySummary {
 
 /// Why `classify` refuses a layout without wheelset gyros (measured: docs/classify.md
 /// "Sensor layouts").
-const NO_WHEELSET_GYRO: &str = "no wheelset yaw-rate gyro is present: the classification needs at least one (the normalised and slip indicators are built on them; without any, the held-out study measured 45 % 4-class accuracy and 7 of 48 entries into low adhesion detected, against 92 % and 48 of 48 with all sensors; docs/classify.md \"Sensor layouts\")";
+const NO_WHEELSET_GYRO: &str = "no wheelset yaw-rate gyro is present: the classification needs at least one (the normalised and slip indicators are built on them; without any, the held-out study measured 54 % 4-class accuracy and 17 of 48 entries into low adhesion detected, against 93 % and 48 of 48 with all sensors; docs/classify.md \"Sensor layouts\")";
 
 fn has_wheelset_gyro(s: &SensorSet) -> bool {
     (4..8).any(|k| s.layout().is_enabled(k))

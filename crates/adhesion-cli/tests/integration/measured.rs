@@ -379,7 +379,7 @@ fn absent_sensors_run_on_the_layout_present_and_say_so() {
     assert!(!gone.exists());
 
     // No wheelset gyro: the estimator can still run (estimate), the classification
-    // cannot (measured 45 % on the held-out grid): refused with the reason.
+    // cannot (measured 54 % on the held-out grid): refused with the reason.
     std::fs::write(
         &map,
         identity_map_where(|k| !(k.starts_with("ws") && k.ends_with("yaw_rate"))),
