@@ -16,12 +16,10 @@ use std::sync::Arc;
 /// through (standard error; the library never prints).
 pub fn warn_mismatch(mismatch: Option<&VehicleMismatch>) {
     if let Some(m) = mismatch {
-        let (origin, used) = (m.origin(), m.used());
-        let what = match m.made_for() {
-            Some(v) => format!("{origin} was made for {v}, not for the vehicle in use, {used}"),
-            None => format!("{origin} records no vehicle (the vehicle in use is {used})"),
-        };
-        eprintln!("warning: --allow-vehicle-mismatch: {what}; using it anyway");
+        eprintln!(
+            "warning: --allow-vehicle-mismatch: {}; using it anyway",
+            m.allowed_description()
+        );
     }
 }
 

@@ -419,6 +419,7 @@ fn estimator_options(
     tuning: Option<PathBuf>,
     schedule: Option<&Bound<'_, PyAny>>,
     fixed_prior: bool,
+    allow_vehicle_mismatch: bool,
 ) -> PyResult<EstimatorOptions> {
     let schedule = match schedule {
         None => None,
@@ -441,9 +442,27 @@ fn estimator_options(
         tuning,
         schedule,
         fixed_prior,
-        // Refused: the Python package has no way to allow a vehicle mismatch yet.
-        mismatch: adhesion::vehicle::MismatchPolicy::Refuse,
+        mismatch: adhesion::vehicle::MismatchPolicy::allowing(allow_vehicle_mismatch),
     })
+}
+
+/// One `UserWarning` per artefact that `allow_vehicle_mismatch=True` let through (the
+/// library returns them; the CLI prints the same text on standard error).
+fn warn_allowed(py: Python<'_>, mismatches: &[adhesion::vehicle::VehicleMismatch]) -> PyResult<()> {
+    for m in mismatches {
+        let text = format!(
+            "allow_vehicle_mismatch=True: {}; using it anyway",
+            m.allowed_description()
+        );
+        let text = std::ffi::CString::new(text).map_err(|e| invalid(e.to_string()))?;
+        PyErr::warn(
+            py,
+            py.get_type::<pyo3::exceptions::PyUserWarning>().as_any(),
+            &text,
+            1,
+        )?;
+    }
+    Ok(())
 }
 
 fn check_rate(sample_rate_hz: f64) -> PyResult<f64> {
@@ -491,7 +510,7 @@ struct Estimator {
 impl Estimator {
     #[new]
     #[pyo3(signature = (vehicle=None, *, tuning=None, schedule=None, fixed_prior=false,
-        lag_s=0.0, sample_rate_hz=None))]
+        lag_s=0.0, sample_rate_hz=None, allow_vehicle_mismatch=false))]
     fn new(
         vehicle: Option<&Vehicle>,
         tuning: Option<PathBuf>,
@@ -499,12 +518,19 @@ impl Estimator {
         fixed_prior: bool,
         lag_s: f64,
         sample_rate_hz: Option<f64>,
+        allow_vehicle_mismatch: bool,
     ) -> PyResult<Self> {
         let rate = sample_rate_hz.unwrap_or(ScenarioFile::default().sample_rate_hz);
         check_rate(rate)?;
         lag_samples(lag_s, 1.0 / rate)?;
         Ok(Self {
-            options: estimator_options(vehicle, tuning, schedule, fixed_prior)?,
+            options: estimator_options(
+                vehicle,
+                tuning,
+                schedule,
+                fixed_prior,
+                allow_vehicle_mismatch,
+            )?,
             lag_s,
             sample_rate_hz: rate,
             filter: None,
@@ -527,16 +553,18 @@ impl Estimator {
         let cols = data.columns()?;
         let opts = self.options.clone();
         let lag_s = self.lag_s;
-        let out = py.detach(|| -> adhesion::Result<[Vec<f64>; 8]> {
+        type Allowed = Option<adhesion::vehicle::VehicleMismatch>;
+        let out = py.detach(|| -> adhesion::Result<([Vec<f64>; 8], Allowed)> {
             let dt = cols.check()?;
             if opts.schedule.is_some() && cols.speed_mps.is_none() {
                 adhesion::bail!("schedule needs a speed_mps column in the sensors");
             }
-            let design = opts.design(cols.speed_mps.is_some(), dt)?.into_value();
+            let (design, allowed) = opts.design(cols.speed_mps.is_some(), dt)?.into_parts();
             let n = (lag_s / dt).round() as usize;
-            batch::estimate(&design, &cols, n)
+            Ok((batch::estimate(&design, &cols, n)?, allowed))
         });
-        let out = out.py()?;
+        let (out, allowed) = out.py()?;
+        warn_allowed(py, allowed.as_slice())?;
         let time = cols.time_s.to_vec();
         estimates_to_py(py, Some(time), out, as_frame)
     }
@@ -559,7 +587,9 @@ impl Estimator {
         batch::check_sample(&self.check, self.steps, &row, speed_mps).py()?;
         if self.filter.is_none() {
             let dt = 1.0 / self.sample_rate_hz;
-            let design: EstimatorDesign = self.options.design(true, dt).py()?.into_value();
+            let (design, allowed): (EstimatorDesign, _) =
+                self.options.design(true, dt).py()?.into_parts();
+            warn_allowed(py, allowed.as_slice())?;
             self.filter = Some(design.filter());
         }
         let f = self.filter.as_mut().ok_or_else(|| invalid("no filter"))?;
@@ -573,23 +603,23 @@ impl Estimator {
 }
 
 /// The classifier's setup: calibration, mode models, estimator design, for one sample
-/// interval.
+/// interval; and the vehicle mismatches the options allowed (for [`warn_allowed`]).
 fn classifying_chain(
     options: &EstimatorOptions,
     calibration: Option<&PathBuf>,
     imm: bool,
     dt: f64,
-) -> adhesion::Result<Chain> {
+) -> adhesion::Result<(Chain, Vec<adhesion::vehicle::VehicleMismatch>)> {
     let vehicle = io::load_vehicle_in_use(options.vehicle.as_deref())?;
-    let cal = Arc::new(
-        io::load_calibration_for(
-            calibration.map(PathBuf::as_path),
-            &vehicle,
-            options.mismatch,
-        )?
-        .into_value(),
-    );
-    let design = options.design(true, dt)?.into_value();
+    let (cal, cal_allowed) = io::load_calibration_for(
+        calibration.map(PathBuf::as_path),
+        &vehicle,
+        options.mismatch,
+    )?
+    .into_parts();
+    let cal = Arc::new(cal);
+    let (design, design_allowed) = options.design(true, dt)?.into_parts();
+    let allowed = cal_allowed.into_iter().chain(design_allowed).collect();
     let modes = if imm {
         Some(adhesion::chain::mode_models(
             &cal.classes,
@@ -599,7 +629,10 @@ fn classifying_chain(
     } else {
         None
     };
-    Chain::classifying(design.filter(), cal, dt, false, modes)
+    Ok((
+        Chain::classifying(design.filter(), cal, dt, false, modes)?,
+        allowed,
+    ))
 }
 
 /// The fuzzy adhesion classifier with its estimator and multiple-model tracker
@@ -619,7 +652,8 @@ struct Classifier {
 impl Classifier {
     #[new]
     #[pyo3(signature = (calibration=None, *, vehicle=None, imm=true, tuning=None,
-        schedule=None, fixed_prior=false, sample_rate_hz=None))]
+        schedule=None, fixed_prior=false, sample_rate_hz=None, allow_vehicle_mismatch=false))]
+    #[allow(clippy::too_many_arguments)] // the Python keyword arguments
     fn new(
         calibration: Option<PathBuf>,
         vehicle: Option<&Vehicle>,
@@ -628,12 +662,19 @@ impl Classifier {
         schedule: Option<&Bound<'_, PyAny>>,
         fixed_prior: bool,
         sample_rate_hz: Option<f64>,
+        allow_vehicle_mismatch: bool,
     ) -> PyResult<Self> {
         let rate = sample_rate_hz.unwrap_or(ScenarioFile::default().sample_rate_hz);
         check_rate(rate)?;
         let cal = io::load_calibration(calibration.as_deref()).py()?;
         Ok(Self {
-            options: estimator_options(vehicle, tuning, schedule, fixed_prior)?,
+            options: estimator_options(
+                vehicle,
+                tuning,
+                schedule,
+                fixed_prior,
+                allow_vehicle_mismatch,
+            )?,
             calibration,
             imm,
             sample_rate_hz: rate,
@@ -670,13 +711,14 @@ impl Classifier {
             None => None,
         };
         let (opts, cal, imm) = (self.options.clone(), self.calibration.clone(), self.imm);
-        let out = py
-            .detach(|| -> adhesion::Result<Table> {
+        let (out, allowed) = py
+            .detach(|| -> adhesion::Result<_> {
                 let dt = cols.check()?;
-                let mut chain = classifying_chain(&opts, cal.as_ref(), imm, dt)?;
-                Ok(batch::classify(&mut chain, &cols, distance)?.table)
+                let (mut chain, allowed) = classifying_chain(&opts, cal.as_ref(), imm, dt)?;
+                Ok((batch::classify(&mut chain, &cols, distance)?.table, allowed))
             })
             .py()?;
+        warn_allowed(py, &allowed)?;
         table_to_py(py, out, as_frame)
     }
 
@@ -702,9 +744,10 @@ impl Classifier {
         }
         if self.chain.is_none() {
             let dt = 1.0 / self.sample_rate_hz;
-            self.chain = Some(
-                classifying_chain(&self.options, self.calibration.as_ref(), self.imm, dt).py()?,
-            );
+            let (chain, allowed) =
+                classifying_chain(&self.options, self.calibration.as_ref(), self.imm, dt).py()?;
+            warn_allowed(py, &allowed)?;
+            self.chain = Some(chain);
         }
         let chain = self.chain.as_mut().ok_or_else(|| invalid("no chain"))?;
         let c = chain
@@ -736,7 +779,7 @@ impl Classifier {
     sample_rate_hz=None, accel_noise_mps2=None, gyro_noise_radps=None, sensor_preset=None,
     step_at_s=None, step_to=None, curves=None, calibration=None, imm=true, tuning=None,
     schedule=None, fixed_prior=false, score_settle_s=None, evaluate_settle_s=None,
-    min_alarm_s=None, as_frame=false))]
+    min_alarm_s=None, allow_vehicle_mismatch=false, as_frame=false))]
 #[allow(clippy::too_many_arguments)]
 fn run_chain<'py>(
     py: Python<'py>,
@@ -763,6 +806,7 @@ fn run_chain<'py>(
     score_settle_s: Option<f64>,
     evaluate_settle_s: Option<f64>,
     min_alarm_s: Option<f64>,
+    allow_vehicle_mismatch: bool,
     as_frame: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = scenario_options(
@@ -782,7 +826,13 @@ fn run_chain<'py>(
         step_to,
         curves,
     )?;
-    let est = estimator_options(vehicle, tuning, schedule, fixed_prior)?;
+    let est = estimator_options(
+        vehicle,
+        tuning,
+        schedule,
+        fixed_prior,
+        allow_vehicle_mismatch,
+    )?;
     let mut evaluate = fusion::EvaluateParams::default();
     if let Some(s) = evaluate_settle_s {
         evaluate.settle_s = s;
@@ -791,46 +841,56 @@ fn run_chain<'py>(
         evaluate.min_alarm_s = m;
     }
     let r2_settle_s = score_settle_s.unwrap_or(adhesion::scores::DEFAULT_R2_SETTLE_S);
-    let (rec, outcome, classes) = py
-        .detach(
-            || -> adhesion::Result<(batch::ChainRecorder, adhesion::scores::Outcome, Vec<String>)> {
-                let file = opts.apply(opts.run_base()?, std::path::Path::new(""));
-                let resolved = io::resolve_scenario(file)?;
-                let sc = &resolved.scenario;
-                let sim = Simulation::new(sc)
-                    .map_err(|e| adhesion::Error::from(e).context("simulation"))?;
-                let dt = 1.0 / sc.sample_rate_hz;
-                let gains = est.design(true, dt)?.into_value();
-                let vehicle = adhesion::vehicle::VehicleInUse::new(
-                    vehicle_dynamics::Vehicle::new(sc.vehicle.clone())?,
-                    est.vehicle.clone(),
-                );
-                let cal = Arc::new(
-                    io::load_calibration_for(calibration.as_deref(), &vehicle, est.mismatch)?
-                        .into_value(),
-                );
-                let modes = if imm {
-                    Some(adhesion::chain::mode_models(&cal.classes, vehicle.vehicle(), dt)?)
-                } else {
-                    None
-                };
-                let setup = adhesion::sweep::ChainSetup {
-                    gains,
-                    calibration: cal.clone(),
-                    modes,
-                    track: false,
-                    feed: Feed::default(),
-                    evaluate,
-                    r2_settle_s,
-                    sensor_layout: estimator::SensorLayout::all(),
-                    layouts: Vec::new(),
-                };
-                let mut rec = batch::ChainRecorder::new(&cal.classes);
-                let outcome = setup.run_observed(&sim, sc, &mut rec)?;
-                Ok((rec, outcome, cal.classes.clone()))
-            },
-        )
+    type Recorded = (
+        batch::ChainRecorder,
+        adhesion::scores::Outcome,
+        Vec<String>,
+        Vec<adhesion::vehicle::VehicleMismatch>,
+    );
+    let (rec, outcome, classes, allowed) = py
+        .detach(|| -> adhesion::Result<Recorded> {
+            let file = opts.apply(opts.run_base()?, std::path::Path::new(""));
+            let resolved = io::resolve_scenario(file)?;
+            let sc = &resolved.scenario;
+            let sim =
+                Simulation::new(sc).map_err(|e| adhesion::Error::from(e).context("simulation"))?;
+            let dt = 1.0 / sc.sample_rate_hz;
+            let (gains, design_allowed) = est.design(true, dt)?.into_parts();
+            let vehicle = adhesion::vehicle::VehicleInUse::new(
+                vehicle_dynamics::Vehicle::new(sc.vehicle.clone())?,
+                est.vehicle.clone(),
+            );
+            let (cal, cal_allowed) =
+                io::load_calibration_for(calibration.as_deref(), &vehicle, est.mismatch)?
+                    .into_parts();
+            let cal = Arc::new(cal);
+            let allowed: Vec<_> = design_allowed.into_iter().chain(cal_allowed).collect();
+            let modes = if imm {
+                Some(adhesion::chain::mode_models(
+                    &cal.classes,
+                    vehicle.vehicle(),
+                    dt,
+                )?)
+            } else {
+                None
+            };
+            let setup = adhesion::sweep::ChainSetup {
+                gains,
+                calibration: cal.clone(),
+                modes,
+                track: false,
+                feed: Feed::default(),
+                evaluate,
+                r2_settle_s,
+                sensor_layout: estimator::SensorLayout::all(),
+                layouts: Vec::new(),
+            };
+            let mut rec = batch::ChainRecorder::new(&cal.classes);
+            let outcome = setup.run_observed(&sim, sc, &mut rec)?;
+            Ok((rec, outcome, cal.classes.clone(), allowed))
+        })
         .py()?;
+    warn_allowed(py, &allowed)?;
     let result = PyDict::new(py);
     result.set_item(
         "estimates",

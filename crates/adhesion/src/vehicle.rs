@@ -133,6 +133,18 @@ impl VehicleMismatch {
         &self.remedy
     }
 
+    /// What was let through, for a front end's warning when a [`MismatchPolicy::Allow`]
+    /// used the artefact anyway: `ORIGIN was made for V, not for the vehicle in use, U`
+    /// (or `ORIGIN records no vehicle (the vehicle in use is U)`).
+    #[must_use]
+    pub fn allowed_description(&self) -> String {
+        let (origin, used) = (&self.origin, &self.used);
+        match &self.made_for {
+            Some(v) => format!("{origin} was made for {v}, not for the vehicle in use, {used}"),
+            None => format!("{origin} records no vehicle (the vehicle in use is {used})"),
+        }
+    }
+
     fn message(&self) -> String {
         let (origin, used, name, remedy) =
             (&self.origin, &self.used, self.artefact.name(), &self.remedy);

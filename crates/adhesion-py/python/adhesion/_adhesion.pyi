@@ -72,11 +72,14 @@ class Estimator:
         fixed_prior: bool = False,
         lag_s: float = 0.0,
         sample_rate_hz: Optional[float] = None,
+        allow_vehicle_mismatch: bool = False,
     ) -> None:
         """``schedule``: True for the bundled speed schedule or a schedule TOML (default:
         the bundled schedule when the data have speed_mps and no tuning is given, as the
         CLI); ``lag_s`` (0-10 s): fixed-lag smoother in ``run``; ``sample_rate_hz``
-        (default 200, 10-2000): the sample rate of ``step``."""
+        (default 200, 10-2000): the sample rate of ``step``. A speed schedule or tuning
+        made for another vehicle than ``vehicle`` is refused (ValueError naming both
+        vehicles) unless ``allow_vehicle_mismatch`` (studies; then a UserWarning)."""
     def run(self, sensors: Mapping[str, _Array], *, as_frame: bool = False) -> Any:
         """Estimate every row of ``sensors`` (time_s uniform, the 14 sensor columns,
         speed_mps): time_s, ws1..4_force_lat_est_n [N], ws1..4_torque_yaw_est_nm [N·m]."""
@@ -98,8 +101,12 @@ class Classifier:
         schedule: Union[None, bool, _Path] = None,
         fixed_prior: bool = False,
         sample_rate_hz: Optional[float] = None,
+        allow_vehicle_mismatch: bool = False,
     ) -> None:
-        """``calibration``: a calibration TOML (default the bundled Mk3 one)."""
+        """``calibration``: a calibration TOML (default the bundled Mk3 one). A
+        calibration, speed schedule or tuning made for another vehicle than ``vehicle`` is
+        refused (ValueError naming both vehicles, when the chain is first built by ``run``
+        or ``step``) unless ``allow_vehicle_mismatch`` (studies; then a UserWarning)."""
     @property
     def classes(self) -> List[str]:
         """The calibration's classes."""
@@ -135,6 +142,7 @@ def run_chain(
     score_settle_s: Optional[float] = None,
     evaluate_settle_s: Optional[float] = None,
     min_alarm_s: Optional[float] = None,
+    allow_vehicle_mismatch: bool = False,
     as_frame: bool = False,
 ) -> Dict[str, Any]:
     """The whole chain in memory (``adhesion-cli run``): {"estimates", "classification",

@@ -2,6 +2,7 @@
 streaming against batch."""
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -281,6 +282,41 @@ def test_vehicle():
     v = Vehicle.mk3()
     assert v.path is None and len(v.wheelset_offsets_m) == 4
     assert repr(v) == "Vehicle.mk3()"
+
+
+def heavier_mk3(tmp_path):
+    """The bundled Mk3 with a 20 % heavier body: another vehicle (another fingerprint)."""
+    root = pathlib.Path(__file__).resolve().parents[4]
+    text = (root / "fixtures" / "vehicles" / "mk3.toml").read_text()
+    assert "body_kg = 26000.0" in text
+    path = tmp_path / "heavy.toml"
+    path.write_text(text.replace("body_kg = 26000.0", "body_kg = 31200.0"))
+    return Vehicle.from_toml(path)
+
+
+def test_vehicle_mismatch_refused_unless_allowed(tmp_path, short_run):
+    # The bundled Mk3 calibration and speed schedule with another vehicle: refused with
+    # both vehicles named; allow_vehicle_mismatch=True runs with one UserWarning per
+    # artefact let through (the CLI's --allow-vehicle-mismatch).
+    _, data = short_run
+    heavy = heavier_mk3(tmp_path)
+    with pytest.raises(ValueError, match="not for the vehicle in use") as e:
+        Estimator(heavy).run(data)
+    assert "BR Mk3" in str(e.value) and "02c93b09eb3a3f11" in str(e.value)
+    with pytest.warns(UserWarning, match="allow_vehicle_mismatch=True: .*using it anyway"):
+        out = Estimator(heavy, allow_vehicle_mismatch=True).run(data)
+    assert len(out["time_s"]) == len(data["time_s"])
+    with pytest.raises(ValueError, match="not for the vehicle in use"):
+        Classifier(vehicle=heavy).step([0.0] * 14, 30.0)
+    with pytest.warns(UserWarning) as record:
+        Classifier(vehicle=heavy, allow_vehicle_mismatch=True).step([0.0] * 14, 30.0)
+    texts = [str(w.message) for w in record]
+    assert any("calibration" in t for t in texts), texts
+    assert any("schedule" in t for t in texts), texts
+    with pytest.raises(ValueError, match="not for the vehicle in use"):
+        adhesion.run_chain(heavy, duration_s=12.0)
+    with pytest.warns(UserWarning):
+        adhesion.run_chain(heavy, duration_s=12.0, allow_vehicle_mismatch=True)
 
 
 def test_quickstart_runs_are_the_fig1_recipe(run_cli):
