@@ -602,24 +602,28 @@ impl Estimator {
     }
 }
 
-/// The classifier's setup: calibration, mode models, estimator design, for one sample
-/// interval; and the vehicle mismatches the options allowed (for [`warn_allowed`]).
-fn classifying_chain(
+/// What a classifying chain is built from, for one vehicle and sample interval.
+struct ChainParts {
+    design: EstimatorDesign,
+    calibration: Arc<fusion::Calibration>,
+    modes: Option<Arc<fusion::ModeModels>>,
+    /// The vehicle mismatches the options allowed (for [`warn_allowed`]).
+    allowed: Vec<adhesion::vehicle::VehicleMismatch>,
+}
+
+/// The estimator design, the calibration checked against `vehicle` and (with `imm`) the
+/// mode models at sample interval `dt`.
+fn chain_parts(
     options: &EstimatorOptions,
-    calibration: Option<&PathBuf>,
+    calibration: Option<&std::path::Path>,
+    vehicle: &adhesion::vehicle::VehicleInUse,
     imm: bool,
     dt: f64,
-) -> adhesion::Result<(Chain, Vec<adhesion::vehicle::VehicleMismatch>)> {
-    let vehicle = io::load_vehicle_in_use(options.vehicle.as_deref())?;
-    let (cal, cal_allowed) = io::load_calibration_for(
-        calibration.map(PathBuf::as_path),
-        &vehicle,
-        options.mismatch,
-    )?
-    .into_parts();
+) -> adhesion::Result<ChainParts> {
+    let (cal, cal_allowed) =
+        io::load_calibration_for(calibration, vehicle, options.mismatch)?.into_parts();
     let cal = Arc::new(cal);
     let (design, design_allowed) = options.design(true, dt)?.into_parts();
-    let allowed = cal_allowed.into_iter().chain(design_allowed).collect();
     let modes = if imm {
         Some(adhesion::chain::mode_models(
             &cal.classes,
@@ -629,9 +633,33 @@ fn classifying_chain(
     } else {
         None
     };
+    Ok(ChainParts {
+        design,
+        calibration: cal,
+        modes,
+        allowed: cal_allowed.into_iter().chain(design_allowed).collect(),
+    })
+}
+
+/// The classifier's chain for one sample interval, and the vehicle mismatches the options
+/// allowed (for [`warn_allowed`]).
+fn classifying_chain(
+    options: &EstimatorOptions,
+    calibration: Option<&PathBuf>,
+    imm: bool,
+    dt: f64,
+) -> adhesion::Result<(Chain, Vec<adhesion::vehicle::VehicleMismatch>)> {
+    let vehicle = io::load_vehicle_in_use(options.vehicle.as_deref())?;
+    let p = chain_parts(
+        options,
+        calibration.map(PathBuf::as_path),
+        &vehicle,
+        imm,
+        dt,
+    )?;
     Ok((
-        Chain::classifying(design.filter(), cal, dt, false, modes)?,
-        allowed,
+        Chain::classifying(p.design.filter(), p.calibration, dt, false, p.modes)?,
+        p.allowed,
     ))
 }
 
@@ -855,25 +883,16 @@ fn run_chain<'py>(
             let sim =
                 Simulation::new(sc).map_err(|e| adhesion::Error::from(e).context("simulation"))?;
             let dt = 1.0 / sc.sample_rate_hz;
-            let (gains, design_allowed) = est.design(true, dt)?.into_parts();
             let vehicle = adhesion::vehicle::VehicleInUse::new(
                 vehicle_dynamics::Vehicle::new(sc.vehicle.clone())?,
                 est.vehicle.clone(),
             );
-            let (cal, cal_allowed) =
-                io::load_calibration_for(calibration.as_deref(), &vehicle, est.mismatch)?
-                    .into_parts();
-            let cal = Arc::new(cal);
-            let allowed: Vec<_> = design_allowed.into_iter().chain(cal_allowed).collect();
-            let modes = if imm {
-                Some(adhesion::chain::mode_models(
-                    &cal.classes,
-                    vehicle.vehicle(),
-                    dt,
-                )?)
-            } else {
-                None
-            };
+            let ChainParts {
+                design: gains,
+                calibration: cal,
+                modes,
+                allowed,
+            } = chain_parts(&est, calibration.as_deref(), &vehicle, imm, dt)?;
             let setup = adhesion::sweep::ChainSetup {
                 gains,
                 calibration: cal.clone(),
